@@ -1,0 +1,36 @@
+"""The one entry point workers call: run one job of a given kind and return a JSON-able dict.
+
+Contract (the service depends on exactly this):
+
+    run_job(kind: str, spec: dict) -> dict
+
+kinds:
+  "threshold": spec = {"scenario": one of sim.limits.SCENARIOS, "stiffness_ratio": float,
+                       "options": {...}}; returns {"scenario", "stiffness_ratio", "threshold",
+                       "unit", "simulations", "wall_s", "iso16368_rigid", "success", "message",
+                       "provenance": {...}}
+  "response":  spec = {"test": "curb"|"pothole", "stiffness_ratio": float, "options": {...}};
+               returns {"metrics": {...}, "success", "message", "provenance": {...},
+                        "timeseries": {"columns": [...], "data": [[...], ...]}}
+
+A numerical failure is a result with success=False and a message, never an exception; bad input
+raises sim.limits.InputError (field, value, allowed range).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def run_job(kind: str, spec: dict[str, Any]) -> dict[str, Any]:
+    if kind == "threshold":
+        from sim.scenarios import run_threshold
+
+        return run_threshold(spec)
+    if kind == "response":
+        from sim.validation import run_response_job
+
+        return run_response_job(spec)
+    from sim.limits import InputError
+
+    raise InputError("kind", kind, "one of threshold, response")

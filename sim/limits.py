@@ -1,0 +1,49 @@
+"""Allowed ranges of every user-settable input, in one place.
+
+The API, the CLI and the dashboard validate against these same numbers, so a bad input gets the
+same message everywhere. SI units unless the name says otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval [low, high] with its unit, for messages like 'must be in 0.05..20'."""
+
+    low: float
+    high: float
+    unit: str = ""
+
+    def check(self, field: str, value: float) -> float:
+        """Return value if inside the range, else raise InputError naming field and range."""
+        if not (self.low <= value <= self.high):  # also rejects NaN
+            raise InputError(field, value, self)
+        return value
+
+    def describe(self) -> str:
+        unit = f" {self.unit}" if self.unit else ""
+        return f"{self.low:g}..{self.high:g}{unit}"
+
+
+class InputError(ValueError):
+    """A user input outside its allowed range."""
+
+    def __init__(self, field: str, value: object, allowed: Range | str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed.describe() if isinstance(allowed, Range) else allowed
+        super().__init__(f"{field}={value!r} is outside the allowed range {self.allowed}")
+
+
+STIFFNESS_RATIO = Range(0.05, 20.0)
+PLATFORM_HEIGHT_M = Range(0.99, 5.8, "m")
+SPEED_M_PER_S = Range(0.0, 2.5, "m/s")
+TIME_STEP_S = Range(2.5e-4, 2.0e-3, "s")
+DROP_HEIGHT_M = (1.83, 3.35)
+RATIOS_PER_SWEEP = Range(1, 60)
+SWEEPS_PER_BATCH = Range(1, 50)
+SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
+RESPONSE_TESTS = ("curb", "pothole")
