@@ -1,0 +1,1 @@
+"""The store: SQLAlchemy models, sessions and the job queue. No FastAPI, no PyBullet here."""

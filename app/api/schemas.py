@@ -1,0 +1,221 @@
+"""Request and response bodies. Ranges come from sim.limits, so every layer says the same."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from datetime import UTC, datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    field_validator,
+    model_validator,
+)
+
+from sim import limits
+
+Scenario = Literal["tilt", "lateral", "curb", "pothole", "fall-arrest"]
+ResponseTest = Literal["curb", "pothole"]
+Status = Literal["queued", "running", "done", "failed", "cancelled"]
+DROP_HEIGHT_M = limits.Range(*limits.DROP_HEIGHT_M, "m")
+MAX_FORCE_CSV_CHARS = 256_000
+StiffnessRatio = Annotated[
+    float, Field(ge=limits.STIFFNESS_RATIO.low, le=limits.STIFFNESS_RATIO.high)
+]
+
+
+def _as_utc(moment: datetime) -> datetime:
+    """SQLite hands back naive timestamps; they are UTC (the database clock)."""
+    return moment if moment.tzinfo else moment.replace(tzinfo=UTC)
+
+
+UtcDateTime = Annotated[datetime, AfterValidator(_as_utc)]
+
+# The allowed range of each named field, for 422 messages (see app.api.errors).
+FIELD_RANGES: dict[str, limits.Range] = {
+    "stiffness_ratios": limits.STIFFNESS_RATIO,
+    "stiffness_ratio": limits.STIFFNESS_RATIO,
+    "platform_height_m": limits.PLATFORM_HEIGHT_M,
+    "speed_m_per_s": limits.SPEED_M_PER_S,
+    "time_step_s": limits.TIME_STEP_S,
+    "drop_height_m": DROP_HEIGHT_M,
+}
+COUNT_RANGES: dict[str, limits.Range] = {
+    "stiffness_ratios": limits.RATIOS_PER_SWEEP,
+    "sweeps": limits.SWEEPS_PER_BATCH,
+}
+
+
+def _bounded(r: limits.Range, description: str) -> Any:
+    return Field(None, ge=r.low, le=r.high, description=f"{description}; {r.describe()}")
+
+
+class SweepOptions(BaseModel):
+    """Options shared by every point of a sweep; omitted ones take the model's defaults."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    platform_height_m: float | None = _bounded(limits.PLATFORM_HEIGHT_M, "platform height")
+    loads: bool | None = Field(default=None, description="apply the rated platform loads")
+    time_step_s: float | None = _bounded(limits.TIME_STEP_S, "simulation time step")
+    resolution: Literal["coarse", "normal", "fine"] | None = Field(
+        default=None, description="threshold search resolution"
+    )
+    speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
+    drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")
+    force_csv: str | None = Field(
+        default=None,
+        max_length=MAX_FORCE_CSV_CHARS,
+        description="fall-arrest force history: CSV with columns time_s,force_N",
+    )
+
+    @field_validator("force_csv")
+    @classmethod
+    def _force_history(cls, text: str | None) -> str | None:
+        if text is not None:
+            parse_force_csv(text)
+        return text
+
+
+class SweepIn(BaseModel):
+    """A sweep: one scenario (or response test) over a list of stiffness ratios."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["threshold", "response"] = "threshold"
+    scenario: Scenario | None = Field(None, description="threshold scenario (kind=threshold)")
+    test: ResponseTest | None = Field(None, description="response test (kind=response)")
+    stiffness_ratios: list[StiffnessRatio] = Field(
+        min_length=int(limits.RATIOS_PER_SWEEP.low),
+        max_length=int(limits.RATIOS_PER_SWEEP.high),
+        description=f"bushing stiffness ratios, {limits.RATIOS_PER_SWEEP.describe()} of them",
+    )
+    options: SweepOptions = Field(default_factory=lambda: SweepOptions())
+
+    @model_validator(mode="after")
+    def _target_matches_kind(self) -> SweepIn:
+        if self.kind == "threshold":
+            if self.scenario is None or self.test is not None:
+                raise ValueError(
+                    "kind=threshold needs scenario (one of "
+                    f"{', '.join(limits.SCENARIOS)}) and no test"
+                )
+        elif self.test is None or self.scenario is not None:
+            tests = ", ".join(limits.RESPONSE_TESTS)
+            raise ValueError(f"kind=response needs test (one of {tests}) and no scenario")
+        is_fall_arrest = self.scenario == "fall-arrest"
+        for name in ("drop_height_m", "force_csv"):
+            if getattr(self.options, name) is not None and not is_fall_arrest:
+                raise ValueError(f"options.{name} applies only to scenario fall-arrest")
+        return self
+
+    @property
+    def target(self) -> str:
+        return self.test if self.kind == "response" else self.scenario  # type: ignore[return-value]
+
+
+class BatchIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    sweeps: list[SweepIn] = Field(
+        min_length=int(limits.SWEEPS_PER_BATCH.low), max_length=int(limits.SWEEPS_PER_BATCH.high)
+    )
+
+
+class ProgressOut(BaseModel):
+    done: int
+    total: int
+    failed: int
+    queued: int
+    running: int
+    cancelled: int
+
+
+class SweepOut(BaseModel):
+    id: int
+    status: Status
+    kind: str
+    scenario: str
+    batch_id: int | None
+    options: dict[str, Any]
+    progress: ProgressOut
+    created_at: UtcDateTime
+    cancelled_at: UtcDateTime | None
+
+
+class BatchOut(BaseModel):
+    id: int
+    created_at: UtcDateTime
+    sweeps: list[SweepOut]
+
+
+class ResultOut(BaseModel):
+    """One computed point. `threshold` is in `unit`; the ISO value is in the same unit."""
+
+    stiffness_ratio: float
+    threshold: float | None
+    unit: str | None
+    simulations: int | None
+    wall_s: float | None
+    iso16368_rigid: float | None
+    success: bool
+    message: str
+    result_id: int
+    job_id: int
+    reused: bool
+    has_timeseries: bool
+    metrics: dict[str, Any] | None
+    provenance: dict[str, Any] | None
+
+
+class PointOut(BaseModel):
+    job_id: int
+    stiffness_ratio: float
+    status: Status
+    attempts: int
+    last_error: str | None
+    result_id: int | None
+
+
+class TimeseriesOut(BaseModel):
+    result_id: int
+    columns: list[str]
+    data: list[list[Any]]
+
+
+class HealthOut(BaseModel):
+    status: Literal["ok"]
+    database: str
+    schema_revision: str | None
+    schema_expected: str
+    schema_current: bool
+    live_workers: int
+    code_version: str
+
+
+def parse_force_csv(text: str) -> list[tuple[float, float]]:
+    """Rows (time_s, force_N) of a force history; rejects bad rows and non-increasing time."""
+    rows: list[tuple[float, float]] = []
+    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+        if not row or (number == 1 and not _is_number(row[0])):
+            continue  # blank line or header
+        if len(row) != 2 or not (_is_number(row[0]) and _is_number(row[1])):
+            raise ValueError(f"row {number}: expected two numbers time_s,force_N")
+        time_s, force_n = float(row[0]), float(row[1])
+        if rows and time_s <= rows[-1][0]:
+            raise ValueError(f"row {number}: time_s must increase")
+        rows.append((time_s, force_n))
+    if len(rows) < 2:
+        raise ValueError("needs at least two rows time_s,force_N")
+    return rows
+
+
+def _is_number(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
