@@ -1,0 +1,304 @@
+"""Service commands: serve, worker, db upgrade, sweep submit|status|results.
+
+`cli.main` calls `register(app)` to add them to the `scissorlift` command.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import httpx
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from app.settings import Settings, get_settings
+
+console = Console()
+err_console = Console(stderr=True)
+
+DbOption = Annotated[
+    str | None,
+    typer.Option(
+        "--db",
+        help="database URL [env SCISSORLIFT_DATABASE_URL; default sqlite:///./scissorlift.db]",
+    ),
+]
+ServerOption = Annotated[
+    str, typer.Option("--server", envvar="SCISSORLIFT_SERVER", help="the service's base URL")
+]
+TokenOption = Annotated[
+    str | None, typer.Option("--token", envvar="SCISSORLIFT_API_TOKEN", help="API token")
+]
+DEFAULT_SERVER = "http://127.0.0.1:8000"
+
+
+def _settings(db: str | None, **overrides: Any) -> Settings:
+    if db is None and not overrides:
+        return get_settings()
+    if db is not None:
+        overrides["database_url"] = db
+    return Settings(**overrides)
+
+
+def _fail(message: str, code: int = 1) -> typer.Exit:
+    err_console.print(f"[red]error:[/red] {message}")
+    return typer.Exit(code)
+
+
+def _prepare_database(settings: Settings) -> None:
+    """Upgrade an empty database; refuse an old schema with the command to run."""
+    from app.store.db import make_engine
+    from app.store.errors import StoreError
+    from app.store.migrate import ensure_schema
+
+    engine = make_engine(settings.database_url)
+    try:
+        ensure_schema(engine, settings.database_url)
+    except StoreError as exc:
+        raise _fail(str(exc)) from exc
+    finally:
+        engine.dispose()
+
+
+def serve(
+    host: Annotated[str, typer.Option(help="address to listen on")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="port", min=1, max=65535)] = 8000,
+    workers: Annotated[int, typer.Option("--workers", help="local worker processes", min=0)] = 2,
+    db: DbOption = None,
+) -> None:
+    """Run the API, the dashboard and N local worker processes (SQLite by default)."""
+    import uvicorn
+
+    from app.api.main import UnsafeBinding, create_app
+    from workers.loop import WorkerConfig
+    from workers.pool import start_workers, stop_workers
+
+    settings = _settings(db, host=host, port=port)
+    try:
+        app = create_app(settings)
+    except UnsafeBinding as exc:
+        raise _fail(str(exc), 2) from exc
+    _prepare_database(settings)
+    processes = start_workers(settings.database_url, workers, WorkerConfig.from_settings(settings))
+    shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
+    console.print(
+        f"scissorlift serving on [bold]http://{shown}:{port}/[/bold] "
+        f"(API docs at /docs, {workers} worker(s), database {settings.database_url})"
+    )
+    try:
+        uvicorn.run(app, host=host, port=port, log_level="warning")
+    finally:
+        if processes:
+            console.print("stopping workers (they finish their current job; Ctrl-C to release)")
+            try:
+                stop_workers(processes)
+            except KeyboardInterrupt:
+                stop_workers(processes, timeout_s=30)
+
+
+def worker(
+    db: DbOption = None,
+    concurrency: Annotated[int, typer.Option(help="worker processes", min=1)] = 1,
+) -> None:
+    """Run worker processes against a database (anywhere that reaches it)."""
+    from app.store.errors import StoreError
+    from workers.pool import run_pool
+
+    settings = _settings(db)
+    _prepare_database(settings)
+    try:
+        run_pool(settings, concurrency)
+    except StoreError as exc:
+        raise _fail(str(exc)) from exc
+
+
+db_app = typer.Typer(help="Database schema.", no_args_is_help=True)
+
+
+@db_app.command("upgrade")
+def db_upgrade(db: DbOption = None) -> None:
+    """Bring the database schema to the current revision."""
+    from app.store import migrate
+
+    settings = _settings(db)
+    migrate.upgrade(settings.database_url)
+    console.print(f"database schema at revision {migrate.head_revision()}")
+
+
+@db_app.command("current")
+def db_current(db: DbOption = None) -> None:
+    """Print the database's schema revision and the one this code expects."""
+    from app.store import migrate
+    from app.store.db import make_engine
+
+    engine = make_engine(_settings(db).database_url)
+    try:
+        console.print(
+            f"current {migrate.current_revision(engine)}, expected {migrate.head_revision()}"
+        )
+    finally:
+        engine.dispose()
+
+
+sweep_app = typer.Typer(
+    help="Submit sweeps to a running service and read their results.", no_args_is_help=True
+)
+
+
+def _client(server: str, token: str | None) -> httpx.Client:
+    headers = {"Authorization": f"Bearer {token}"} if token else {}
+    return httpx.Client(base_url=server.rstrip("/"), headers=headers, timeout=30)
+
+
+def _checked(response: httpx.Response) -> Any:
+    if response.status_code >= 400:
+        try:
+            detail = response.json().get("detail")
+        except ValueError:
+            detail = response.text
+        if isinstance(detail, list):
+            detail = "; ".join(str(d.get("msg", d)) for d in detail)
+        raise _fail(f"{response.status_code}: {detail}")
+    return response.json() if "json" in response.headers.get("content-type", "") else response.text
+
+
+@sweep_app.command("submit")
+def sweep_submit(
+    file: Annotated[Path, typer.Argument(exists=True, dir_okay=False, help="sweep or batch JSON")],
+    server: ServerOption = DEFAULT_SERVER,
+    token: TokenOption = None,
+    wait: Annotated[bool, typer.Option("--wait", help="show progress until done")] = False,
+) -> None:
+    """Submit a sweep ({"scenario", "stiffness_ratios", "options"}) or a batch ({"sweeps"})."""
+    try:
+        body = json.loads(file.read_text())
+    except json.JSONDecodeError as exc:
+        raise _fail(f"{file}: not valid JSON ({exc})") from exc
+    with _client(server, token) as client:
+        if isinstance(body, dict) and "sweeps" in body:
+            sweeps = _checked(client.post("/api/batches", json=body))["sweeps"]
+        else:
+            sweeps = [_checked(client.post("/api/sweeps", json=body))]
+        for sweep in sweeps:
+            console.print(
+                f"sweep {sweep['id']}: {sweep['status']}, {sweep['progress']['total']} point(s)"
+            )
+        if wait:
+            _wait(client, [s["id"] for s in sweeps])
+
+
+def _wait(client: httpx.Client, sweep_ids: list[int], poll_s: float = 1.0) -> None:
+    columns = (
+        TextColumn("sweep {task.fields[sweep_id]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[status]}"),
+        TimeElapsedColumn(),
+    )
+    final = {"done", "failed", "cancelled"}
+    with Progress(*columns, console=console) as bar:
+        tasks = {i: bar.add_task("", total=None, sweep_id=i, status="queued") for i in sweep_ids}
+        pending = set(sweep_ids)
+        while pending:
+            for sweep_id in sorted(pending):
+                sweep = _checked(client.get(f"/api/sweeps/{sweep_id}"))
+                p = sweep["progress"]
+                bar.update(
+                    tasks[sweep_id],
+                    total=p["total"],
+                    status=sweep["status"],
+                    completed=p["done"] + p["failed"] + p["cancelled"],
+                )
+                if sweep["status"] in final:
+                    pending.discard(sweep_id)
+            if pending:
+                time.sleep(poll_s)
+    statuses = [_checked(client.get(f"/api/sweeps/{i}"))["status"] for i in sweep_ids]
+    if any(s != "done" for s in statuses):
+        raise typer.Exit(1)
+
+
+@sweep_app.command("status")
+def sweep_status(
+    sweep_id: Annotated[int, typer.Argument(help="sweep id")],
+    server: ServerOption = DEFAULT_SERVER,
+) -> None:
+    """Print a sweep's status and progress."""
+    with _client(server, None) as client:
+        sweep = _checked(client.get(f"/api/sweeps/{sweep_id}"))
+    p = sweep["progress"]
+    console.print(
+        f"sweep {sweep['id']} ({sweep['kind']} {sweep['scenario']}): {sweep['status']}; "
+        f"{p['done']}/{p['total']} done, {p['failed']} failed, {p['running']} running"
+    )
+
+
+@sweep_app.command("results")
+def sweep_results(
+    sweep_id: Annotated[int, typer.Argument(help="sweep id")],
+    server: ServerOption = DEFAULT_SERVER,
+    as_csv: Annotated[bool, typer.Option("--csv", help="print CSV instead of a table")] = False,
+) -> None:
+    """Print a sweep's results as a table (or CSV with --csv)."""
+    with _client(server, None) as client:
+        if as_csv:
+            sys.stdout.write(
+                _checked(client.get(f"/api/sweeps/{sweep_id}/results", params={"format": "csv"}))
+            )
+            return
+        rows = _checked(client.get(f"/api/sweeps/{sweep_id}/results"))
+    table = Table(
+        "stiffness_ratio",
+        "threshold",
+        "unit",
+        "iso16368_rigid",
+        "simulations",
+        "success",
+        title=f"sweep {sweep_id}",
+    )
+    for row in rows:
+        table.add_row(
+            *(
+                _cell(row[k])
+                for k in (
+                    "stiffness_ratio",
+                    "threshold",
+                    "unit",
+                    "iso16368_rigid",
+                    "simulations",
+                    "success",
+                )
+            )
+        )
+    console.print(table)
+
+
+def _cell(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def register(app: typer.Typer) -> None:
+    """Add serve, worker, db and sweep to the `scissorlift` command."""
+    app.command("serve")(serve)
+    app.command("worker")(worker)
+    app.add_typer(db_app, name="db")
+    app.add_typer(sweep_app, name="sweep")
+
+
+def main() -> None:
+    """`python -m cli.service ...`: the service commands on their own."""
+    app = typer.Typer(no_args_is_help=True, add_completion=False)
+    register(app)
+    app()
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONUNBUFFERED", "1")
+    main()
