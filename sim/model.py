@@ -1,0 +1,704 @@
+"""The lift as a PyBullet world: the only module that talks to pybullet.
+
+Two multibodies (reduced coordinates, Featherstone):
+- the chassis ("base", Table 1 part 1, wheels rigid to it), floating on four IMPACT wheel contacts;
+- the scissor structure rooted at inner frame 1: the inner-frame chain, each outer frame on its
+  level's centre pin, the platform with its two loads (fixed links), the actuator cylinder
+  (revolute on inner frame 1) and boom (prismatic in the cylinder), which carries inner frame 3
+  (joint 13) and the levels above. Joints 3, 6, 9 (outer-frame ends) and 5 (inner frames 2-3)
+  close the loops as point-to-point constraints.
+
+The scissor meets the chassis only through our force elements (Table 5): two 6-DOF bushings at
+inner frame 1's foot (eq. 14), two roller contacts under outer frame 1 with a hold-down 2 mm
+above (contact 4), and a stop at stowed. Outer frame 4's rollers carry the platform (contact 5).
+The actuator is the pseudo-piston spring-damper (eq. 15) on the prismatic joint; moving the piston
+raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an ADAMS IMPACT law.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from sim import forces, terrain as terrain_mod
+from sim.geometry import Kinematics, rot_y
+from sim.params import LiftParams, check_time_step
+
+Vec = tuple[float, float, float]
+SCISSOR_LINKS = (
+    # name, parent, joint pivot key, joint type. The tree runs through the actuator so that the
+    # prismatic joint carries the articulated inertia of everything above inner frame 3: the stiff
+    # actuator spring (9e7 N/m) then meets hundreds of kg, not the 15 kg boom, and stays stable.
+    ("outer_scissor_frame_1", "inner_scissor_frame_1", "c1", "revolute"),
+    ("inner_scissor_frame_2", "inner_scissor_frame_1", "ft1", "revolute"),
+    ("outer_scissor_frame_2", "inner_scissor_frame_2", "c2", "revolute"),
+    ("actuator_cylinder", "inner_scissor_frame_1", "A", "revolute"),
+    ("actuator_boom", "actuator_cylinder", "B", "prismatic"),
+    ("inner_scissor_frame_3", "actuator_boom", "B", "revolute"),
+    ("outer_scissor_frame_3", "inner_scissor_frame_3", "c3", "revolute"),
+    ("inner_scissor_frame_4", "inner_scissor_frame_3", "ft3", "revolute"),
+    ("outer_scissor_frame_4", "inner_scissor_frame_4", "c4", "revolute"),
+    ("main_platform_and_extension", "inner_scissor_frame_4", "rt4", "revolute"),
+    ("load_on_main_platform", "main_platform_and_extension", "cm", "fixed"),
+    ("load_on_extension", "main_platform_and_extension", "cm", "fixed"),
+)
+LOOP_CLOSURES = (  # Table 2 joint id, link a, link b, pivot key
+    (3, "outer_scissor_frame_1", "outer_scissor_frame_2", "rt1"),
+    (5, "inner_scissor_frame_2", "inner_scissor_frame_3", "rt2"),
+    (6, "outer_scissor_frame_2", "outer_scissor_frame_3", "ft2"),
+    (9, "outer_scissor_frame_3", "outer_scissor_frame_4", "rt3"),
+)
+
+
+def quat_y(angle: float) -> tuple[float, float, float, float]:
+    return (0.0, math.sin(angle / 2), 0.0, math.cos(angle / 2))
+
+
+def quat_matrix(q: tuple[float, ...]) -> tuple[float, ...]:
+    """Row-major 3x3 rotation of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
+    return (
+        1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
+        2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
+        2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy),
+    )  # fmt: skip
+
+
+def mul(m: tuple[float, ...], v: Vec) -> Vec:
+    return (
+        m[0] * v[0] + m[1] * v[1] + m[2] * v[2],
+        m[3] * v[0] + m[4] * v[1] + m[5] * v[2],
+        m[6] * v[0] + m[7] * v[1] + m[8] * v[2],
+    )
+
+
+def mul_t(m: tuple[float, ...], v: Vec) -> Vec:
+    """Transpose(m) @ v: world vector into the body frame."""
+    return (
+        m[0] * v[0] + m[3] * v[1] + m[6] * v[2],
+        m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
+        m[2] * v[0] + m[5] * v[1] + m[8] * v[2],
+    )
+
+
+@dataclass
+class BodyState:
+    """CM position, rotation matrix, linear and angular velocity of one body in world axes."""
+
+    c: Vec
+    R: tuple[float, ...]
+    v: Vec
+    w: Vec
+
+    def point(self, r_local: Vec) -> tuple[Vec, Vec]:
+        """World position and velocity of a body-fixed point given relative to the CM."""
+        rx, ry, rz = mul(self.R, r_local)
+        w, v = self.w, self.v
+        return (
+            (self.c[0] + rx, self.c[1] + ry, self.c[2] + rz),
+            (v[0] + w[1] * rz - w[2] * ry, v[1] + w[2] * rx - w[0] * rz, v[2] + w[0] * ry - w[1] * rx),
+        )
+
+
+class Accumulator:
+    """Sum of forces and torques (about the CM) on one body during a step."""
+
+    __slots__ = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+    def __init__(self) -> None:
+        self.fx = self.fy = self.fz = self.tx = self.ty = self.tz = 0.0
+
+    def add(self, f: Vec, at: Vec, cm: Vec) -> None:
+        rx, ry, rz = at[0] - cm[0], at[1] - cm[1], at[2] - cm[2]
+        self.fx += f[0]
+        self.fy += f[1]
+        self.fz += f[2]
+        self.tx += ry * f[2] - rz * f[1]
+        self.ty += rz * f[0] - rx * f[2]
+        self.tz += rx * f[1] - ry * f[0]
+
+
+@dataclass
+class ExternalLoad:
+    """A force on the platform at a platform-fixed point: force_world(t) -> (Fx, Fy, Fz) in N."""
+
+    point_on_platform_m: Vec
+    force_world: Callable[[float], Vec]
+
+
+@dataclass
+class Record:
+    """Per-step history kept by the model; `arrays()` turns it into numpy."""
+
+    rows: list[tuple[float, ...]] = field(default_factory=list)
+
+    COLUMNS = (
+        "t_s", "platform_x_m", "platform_y_m", "platform_z_m", "qx", "qy", "qz", "qw",
+        "sensor_vx", "sensor_vy", "sensor_vz",
+        "wheel_fl_N", "wheel_fr_N", "wheel_rl_N", "wheel_rr_N",
+        "base_x_m", "base_vx_m_per_s", "ext_fx_N", "ext_fy_N", "ext_fz_N",
+    )  # fmt: skip
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        data = np.asarray(self.rows, dtype=float).reshape(-1, len(self.COLUMNS))
+        return {name: data[:, i] for i, name in enumerate(self.COLUMNS)}
+
+
+class LiftModel:
+    """One lift in its own PyBullet client, assembled at a platform height."""
+
+    WHEELS = ("fl", "fr", "rl", "rr")
+
+    def __init__(
+        self,
+        params: LiftParams,
+        platform_height_m: float,
+        time_step_s: float = 1e-3,
+        road: terrain_mod.Plane | terrain_mod.Profile | None = None,
+        solver_iterations: int = 50,
+    ):
+        self.params = params
+        self.dt = check_time_step(time_step_s)
+        self.road = road if road is not None else terrain_mod.flat()
+        self.kin = Kinematics(params)
+        self.theta_build = self.kin.theta_for_height(platform_height_m)
+        self.t = 0.0
+        self.gravity: Vec = (0.0, 0.0, -params.gravity)
+        self.record: Record | None = None
+        self.external_loads: list[ExternalLoad] = []
+        self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
+        self.piston_rate = 0.0
+        self.p = BulletClient(connection_mode=pybullet.DIRECT)
+        self.p.setPhysicsEngineParameter(
+            fixedTimeStep=self.dt, numSolverIterations=solver_iterations, numSubSteps=0,
+            deterministicOverlappingPairs=1,
+        )  # fmt: skip
+        self.p.setGravity(*self.gravity)
+        self._build()
+        self._prepare_forces()
+        self.last_wheel_forces = [0.0, 0.0, 0.0, 0.0]
+        self.last_ext_force: Vec = (0.0, 0.0, 0.0)
+
+    # ------------------------------------------------------------------ construction
+    def _pivots(self, theta: float) -> dict[str, tuple[float, float]]:
+        k = self.kin
+        piv: dict[str, tuple[float, float]] = {}
+        for lvl in (1, 2, 3, 4):
+            pins = k.level_pins(lvl, theta)
+            piv[f"c{lvl}"] = pins["centre"]
+            piv[f"ft{lvl}"] = pins["front_top"]
+            piv[f"rt{lvl}"] = pins["rear_top"]
+            piv[f"fb{lvl}"] = pins["front_bottom"]
+            piv[f"rb{lvl}"] = pins["rear_bottom"]
+        piv["A"], piv["B"] = k.actuator_pins(theta)
+        return piv
+
+    def _build(self) -> None:
+        p, params, theta = self.p, self.params, self.theta_build
+        parts = params.parts
+        poses = self.kin.poses(theta)
+        self.poses = poses
+        piv = self._pivots(theta)
+        self.pivots = piv
+        a0, b0 = self.kin.actuator_pins(self.kin.theta0)
+        axis_len = math.hypot(b0[0] - a0[0], b0[1] - a0[1])
+        act_axis_local = ((b0[0] - a0[0]) / axis_len, 0.0, (b0[1] - a0[1]) / axis_len)
+        self.act_axis_local = act_axis_local
+
+        # the chassis
+        base = parts["base"]
+        self.base_id = p.createMultiBody(
+            baseMass=base["mass_kg"], basePosition=base["cm_m"], baseOrientation=(0, 0, 0, 1)
+        )
+        p.changeDynamics(
+            self.base_id, -1, mass=base["mass_kg"], localInertiaDiagonal=base["inertia_kg_m2"],
+            linearDamping=0.0, angularDamping=0.0,
+        )  # fmt: skip
+
+        # the scissor multibody
+        links = [lk for lk in SCISSOR_LINKS if lk[0] in parts]
+        self.link_index = {name: i for i, (name, *_rest) in enumerate(links)}
+        root = "inner_scissor_frame_1"
+        frame_pos: dict[str, Vec] = {root: poses[root].cm}
+        frame_pitch: dict[str, float] = {name: poses[name].pitch for name in parts}
+        for name, _parent, key, _jt in links:
+            if key == "cm":
+                frame_pos[name] = poses[name].cm
+            else:
+                x, z = piv[key]
+                frame_pos[name] = (x, 0.0, z)
+        args: dict[str, list] = {k: [] for k in (
+            "linkMasses", "linkCollisionShapeIndices", "linkVisualShapeIndices", "linkPositions",
+            "linkOrientations", "linkInertialFramePositions", "linkInertialFrameOrientations",
+            "linkParentIndices", "linkJointTypes", "linkJointAxis")}  # fmt: skip
+        jtypes = {"revolute": p.JOINT_REVOLUTE, "fixed": p.JOINT_FIXED, "prismatic": p.JOINT_PRISMATIC}
+        for name, parent, _key, jtype in links:
+            pp, pitch_p = frame_pos[parent], frame_pitch[parent]
+            d = (frame_pos[name][0] - pp[0], frame_pos[name][1] - pp[1], frame_pos[name][2] - pp[2])
+            rx, rz = rot_y(-pitch_p, d[0], d[2])
+            cm = poses[name].cm
+            fp = frame_pos[name]
+            ix, iz = rot_y(-frame_pitch[name], cm[0] - fp[0], cm[2] - fp[2])
+            args["linkMasses"].append(parts[name]["mass_kg"])
+            args["linkCollisionShapeIndices"].append(-1)
+            args["linkVisualShapeIndices"].append(-1)
+            args["linkPositions"].append((rx, d[1], rz))
+            args["linkOrientations"].append(quat_y(frame_pitch[name] - pitch_p))
+            args["linkInertialFramePositions"].append((ix, cm[1] - fp[1], iz))
+            args["linkInertialFrameOrientations"].append(self._inertia_frame(name, act_axis_local))
+            args["linkParentIndices"].append(0 if parent == root else self.link_index[parent] + 1)
+            args["linkJointTypes"].append(jtypes[jtype])
+            args["linkJointAxis"].append(act_axis_local if jtype == "prismatic" else (0, 1, 0))
+        self.scissor_id = p.createMultiBody(
+            baseMass=parts[root]["mass_kg"], basePosition=poses[root].cm,
+            baseOrientation=quat_y(frame_pitch[root]), **args,
+        )  # fmt: skip
+        p.changeDynamics(
+            self.scissor_id, -1, mass=parts[root]["mass_kg"],
+            localInertiaDiagonal=parts[root]["inertia_kg_m2"], linearDamping=0.0, angularDamping=0.0,
+        )  # fmt: skip
+        for name, i in self.link_index.items():
+            p.changeDynamics(
+                self.scissor_id, i, mass=parts[name]["mass_kg"],
+                localInertiaDiagonal=parts[name]["inertia_kg_m2"], jointDamping=0.0,
+            )  # fmt: skip
+        for j in range(p.getNumJoints(self.scissor_id)):
+            p.setJointMotorControl2(self.scissor_id, j, p.VELOCITY_CONTROL, force=0.0)
+        self.boom_joint = self.link_index["actuator_boom"]
+
+        # loop closures: pivots given relative to each link's CM frame
+        self.constraints = []
+        for _jid, la, lb, key in LOOP_CLOSURES:
+            x, z = piv[key]
+            ra = self._local_from_world(la, (x, 0.0, z))
+            rb = self._local_from_world(lb, (x, 0.0, z))
+            cid = p.createConstraint(
+                self.scissor_id, self.link_index[la], self.scissor_id, self.link_index[lb],
+                p.JOINT_POINT2POINT, (0, 0, 0), ra, rb,
+            )  # fmt: skip
+            p.changeConstraint(cid, maxForce=1e8)
+            self.constraints.append(cid)
+        self.piston = 0.0  # pseudo-piston position in the boom joint's coordinate, m
+
+    def _inertia_frame(self, name: str, axis: Vec) -> tuple[float, float, float, float]:
+        """Table 1 gives the actuator's inertia with local Y along its axis; others: identity."""
+        if name not in ("actuator_cylinder", "actuator_boom"):
+            return (0.0, 0.0, 0.0, 1.0)
+        # rotation taking local Y onto the axis (which lies in the XZ plane)
+        ux, _, uz = axis
+        ax, ay, az = uz, 0.0, -ux  # Y x axis, unit since axis is unit and perpendicular to Y
+        s = math.sin(math.pi / 4)
+        return (ax * s, ay * s, az * s, math.cos(math.pi / 4))
+
+    def _local_from_world(self, name: str, point: Vec) -> Vec:
+        """A world point at assembly relative to a part's CM, in the part's inertial frame
+        (the frame PyBullet reports for links and uses for constraint pivots)."""
+        cm, pitch = self.poses[name].cm, self.poses[name].pitch
+        x, z = rot_y(-pitch, point[0] - cm[0], point[2] - cm[2])
+        local = (x, point[1] - cm[1], z)
+        if name in ("actuator_cylinder", "actuator_boom"):
+            local = mul_t(quat_matrix(self._inertia_frame(name, self.act_axis_local)), local)
+        return local
+
+    def _prepare_forces(self) -> None:
+        """Body-fixed points of every force element, relative to the CMs, at assembly."""
+        g = self.params.geometry
+        piv = self.pivots
+        base_cm = self.params.parts["base"]["cm_m"]
+        r_w, half_track, half_wb = g["wheel_radius_m"], g["track_m"] / 2, g["wheelbase_m"] / 2
+        xw = g["wheel_centre_x_m"]
+        self.wheel_local = [
+            (xw + sx * half_wb - base_cm[0], sy * half_track - base_cm[1], r_w - base_cm[2])
+            for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))
+        ]
+        self.wheel_radius = r_w
+        self.wheel_law = self.params.contact_law(1)
+        self.ppd_law = self.params.contact_law(3)
+        self.roller_base_law = self.params.contact_law(4)
+        self.roller_platform_law = self.params.contact_law(5)
+        self.bushing_k, self.bushing_c = self.params.bushing_gains()
+        self.act_k, self.act_c = self.params.actuator_gains()
+        fric = self.params.friction
+        self.v_stiction = fric["stiction_velocity_m_per_s"]
+        self.v_transition = fric["transition_velocity_m_per_s"]
+
+        rr, wb, wr = g["roller_radius_m"], g["bushing_lateral_spacing_m"], g["roller_lateral_spacing_m"]
+        self.roller_radius = rr
+        foot_x, foot_z = piv["rb1"]
+        self.bushing_inner1 = [
+            self._local_from_world("inner_scissor_frame_1", (foot_x, s * wb / 2, foot_z)) for s in (1, -1)
+        ]
+        self.bushing_base = [
+            (foot_x - base_cm[0], s * wb / 2 - base_cm[1], foot_z - base_cm[2]) for s in (1, -1)
+        ]
+        rx, rz = piv["fb1"]
+        self.roller1_local = [
+            self._local_from_world("outer_scissor_frame_1", (rx, s * wr / 2, rz)) for s in (1, -1)
+        ]
+        self.track_z_base = rz - rr - base_cm[2]  # track surface height in the base frame
+        self.holddown_z_base = self.track_z_base + 2 * rr + g["roller_vertical_play_m"]
+        hx, hz = piv["ft4"]
+        self.roller4_local = [
+            self._local_from_world("outer_scissor_frame_4", (hx, s * wr / 2, hz)) for s in (1, -1)
+        ]
+        plat = "main_platform_and_extension"
+        self.underside_z_platform = hz + rr - self.poses[plat].cm[2]
+        px, pz = piv["rt4"]
+        self.platform_pin_local = self._local_from_world(plat, (px, 0.0, pz))
+        floor = pz + self.kin.floor_offset
+        self.floor_local = self._local_from_world(plat, (px, 0.0, floor))
+        self.stop_z_base = (
+            self.kin.height_for_theta(self.kin.theta0) - self.kin.floor_offset - base_cm[2]
+        )
+        acc = g["accelerometer_on_platform_m"]
+        self.sensor_local = self._local_from_world(
+            plat, (g["main_platform_centre_x_m"] + acc[0], acc[1], floor + acc[2])
+        )
+        stop = self.params.stowed_stop
+        self.stop_k, self.stop_c = stop["k_N_per_m"], stop["c_N_s_per_m"]
+        self.i_outer1 = self.link_index["outer_scissor_frame_1"]
+        self.i_outer4 = self.link_index["outer_scissor_frame_4"]
+        self.i_platform = self.link_index[plat]
+        self._probe_effective_masses()
+
+    def _probe_effective_masses(self) -> None:
+        """Effective mass seen by each damper, from a one-step impulse probe at assembly.
+
+        Dampers and the friction stiction ramp are then applied backward-Euler,
+        F = c v / (1 + c dt / m): the ADAMS law when c dt << m, and never more than stops the
+        relative motion within one step (an explicit c v diverges once c dt > 2 m; the bushings'
+        fore-aft damping of 1e5 N s/m on inner frame 1's foot does at dt = 1 ms).
+        """
+        p = self.p
+        sid, bid = self.scissor_id, self.base_id
+        foot_i = self.bushing_inner1[0]
+        foot_b = self.bushing_base[0]
+
+        def probe(body: int, link: int, local: Vec, axis: int) -> float:
+            state = p.saveState()
+            p.setGravity(0.0, 0.0, 0.0)
+            if link == -1:
+                c, q = p.getBasePositionAndOrientation(body)
+            else:
+                ls = p.getLinkState(body, link, computeForwardKinematics=1)
+                c, q = ls[0], ls[1]
+            r = mul(quat_matrix(q), local)
+            at = (c[0] + r[0], c[1] + r[1], c[2] + r[2])
+            f = [0.0, 0.0, 0.0]
+            f[axis] = 1000.0
+            p.applyExternalForce(body, link, f, at, p.WORLD_FRAME)
+            p.stepSimulation()
+            if link == -1:
+                v, w = p.getBaseVelocity(body)
+                c, q = p.getBasePositionAndOrientation(body)
+            else:
+                ls = p.getLinkState(body, link, computeLinkVelocity=1, computeForwardKinematics=1)
+                c, q, v, w = ls[0], ls[1], ls[6], ls[7]
+            vel = BodyState(c, quat_matrix(q), v, w).point(local)[1][axis]
+            p.restoreState(stateId=state)
+            p.removeState(state)
+            p.setGravity(*self.gravity)
+            return 1000.0 * self.dt / vel if vel > 1e-12 else math.inf
+
+        def pair(m1: float, m2: float) -> float:
+            return 1.0 / (1.0 / m1 + 1.0 / m2)
+
+        self.m_bushing = [
+            pair(probe(sid, -1, foot_i, a), probe(bid, -1, foot_b, a)) / 2 for a in range(3)
+        ]
+        roller_b = (self.roller1_local[0][0], self.roller1_local[0][1], self.roller1_local[0][2])
+        base_cm = self.params.parts["base"]["cm_m"]
+        x, z = self.pivots["fb1"]
+        roller_on_base = (x - base_cm[0], 0.0, z - base_cm[2])
+        self.m_roller1 = pair(probe(sid, self.i_outer1, roller_b, 2), probe(bid, -1, roller_on_base, 2))
+        plat = "main_platform_and_extension"
+        hx, hz = self.pivots["ft4"]
+        self.m_roller4 = pair(
+            probe(sid, self.i_outer4, self.roller4_local[0], 2),
+            probe(sid, self.i_platform, self._local_from_world(plat, (hx, 0.0, hz)), 2),
+        )
+        self.m_wheel = [probe(bid, -1, self.wheel_local[0], a) for a in range(3)]
+        self.bushing_c_implicit = [
+            c / (1.0 + c * self.dt / m) for c, m in zip(self.bushing_c[:3], self.m_bushing, strict=True)
+        ]
+        self.dtm_wheel = self.dt / self.m_wheel[2]
+        self.dtm_roller1 = self.dt / self.m_roller1
+        self.dtm_roller4 = self.dt / self.m_roller4
+        self.friction_stop = min(self.m_wheel[0], self.m_wheel[1]) / self.dt
+        self.roller_stop = min(self.m_roller1, self.m_roller4) / self.dt
+
+    def effective_masses(self) -> dict[str, float]:
+        return {
+            "bushing_x_kg": self.m_bushing[0], "bushing_y_kg": self.m_bushing[1],
+            "bushing_z_kg": self.m_bushing[2], "roller_base_kg": self.m_roller1,
+            "roller_platform_kg": self.m_roller4, "wheel_x_kg": self.m_wheel[0],
+            "wheel_y_kg": self.m_wheel[1], "wheel_z_kg": self.m_wheel[2],
+        }  # fmt: skip
+
+    # ------------------------------------------------------------------ state
+    def _base_state(self, body: int) -> BodyState:
+        c, q = self.p.getBasePositionAndOrientation(body)
+        v, w = self.p.getBaseVelocity(body)
+        return BodyState(c, quat_matrix(q), v, w)
+
+    def _link_states(self) -> list[BodyState]:
+        states = self.p.getLinkStates(
+            self.scissor_id, [self.i_outer1, self.i_outer4, self.i_platform],
+            computeLinkVelocity=1, computeForwardKinematics=1,
+        )  # fmt: skip
+        return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7]) for s in states]
+
+    # ------------------------------------------------------------------ one step
+    def step(self) -> None:
+        p = self.p
+        base = self._base_state(self.base_id)
+        inner1 = self._base_state(self.scissor_id)
+        outer1, outer4, plat = self._link_states()
+        acc_base, acc_inner1, acc_o1, acc_o4, acc_pl = (Accumulator() for _ in range(5))
+
+        self._wheels(base, acc_base)
+        self._bushings(base, inner1, acc_base, acc_inner1)
+        self._rollers_on_base(base, outer1, acc_base, acc_o1)
+        self._rollers_on_platform(plat, outer4, acc_pl, acc_o4)
+        self._stowed_stop(base, plat, acc_base, acc_pl)
+        if self.ppd_points_local:
+            self._ppd(base, acc_base)
+        ext = (0.0, 0.0, 0.0)
+        for load in self.external_loads:
+            f = load.force_world(self.t)
+            at, _ = plat.point(load.point_on_platform_m)
+            acc_pl.add(f, at, plat.c)
+            ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
+        self.last_ext_force = ext
+
+        s, sdot, *_ = p.getJointState(self.scissor_id, self.boom_joint)
+        self.piston += self.piston_rate * self.dt
+        f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
+        p.setJointMotorControl2(self.scissor_id, self.boom_joint, p.TORQUE_CONTROL, force=f_act)
+
+        for body, link, acc, cm in (
+            (self.base_id, -1, acc_base, base.c),
+            (self.scissor_id, -1, acc_inner1, inner1.c),
+            (self.scissor_id, self.i_outer1, acc_o1, outer1.c),
+            (self.scissor_id, self.i_outer4, acc_o4, outer4.c),
+            (self.scissor_id, self.i_platform, acc_pl, plat.c),
+        ):
+            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, p.WORLD_FRAME)
+            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), p.WORLD_FRAME)
+
+        if self.record is not None:
+            _, vs = plat.point(self.sensor_local)
+            q = p.getLinkState(self.scissor_id, self.i_platform)[1]
+            wf = self.last_wheel_forces
+            self.record.rows.append(
+                (self.t, *plat.c, *q, *vs, *wf, base.c[0], base.v[0], *ext)
+            )
+        p.stepSimulation()
+        self.t += self.dt
+
+    # ------------------------------------------------------------------ force elements
+    def _wheels(self, base: BodyState, acc: Accumulator) -> None:
+        law, r = self.wheel_law, self.wheel_radius
+        axle = (base.R[1], base.R[4], base.R[7])  # base Y axis in world
+        road = self.road
+        wf = self.last_wheel_forces
+        for i, local in enumerate(self.wheel_local):
+            centre, _ = base.point(local)
+            pen, n, pt = road.wheel_contact(centre, axle, r)
+            if pen <= 0.0:
+                wf[i] = 0.0
+                continue
+            rel = (pt[0] - base.c[0], pt[1] - base.c[1], pt[2] - base.c[2])
+            vp = self._point_velocity(base, rel)
+            vn = vp[0] * n[0] + vp[1] * n[1] + vp[2] * n[2]
+            fn = forces.impact_normal_force(pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel)
+            wf[i] = fn
+            vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
+            ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
+            acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
+
+    def _ppd(self, base: BodyState, acc: Accumulator) -> None:
+        law = self.ppd_law
+        for local in self.ppd_points_local:
+            pt, vp = base.point(local)
+            pen, n, _ = self.road.point_contact(pt)
+            if pen <= 0.0:
+                continue
+            vn = vp[0] * n[0] + vp[1] * n[1] + vp[2] * n[2]
+            fn = forces.impact_normal_force(pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel)
+            vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
+            ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
+            acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
+
+    @staticmethod
+    def _point_velocity(b: BodyState, rel: Vec) -> Vec:
+        w, v = b.w, b.v
+        return (
+            v[0] + w[1] * rel[2] - w[2] * rel[1],
+            v[1] + w[2] * rel[0] - w[0] * rel[2],
+            v[2] + w[0] * rel[1] - w[1] * rel[0],
+        )
+
+    def _friction(self, vt: Vec, fn: float, mu_s: float, mu_d: float, stop: float) -> Vec:
+        speed = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
+        if speed < 1e-12 or fn <= 0.0:
+            return (0.0, 0.0, 0.0)
+        mu = forces.friction_coefficient(speed, mu_s, mu_d, self.v_stiction, self.v_transition)
+        mag = min(mu * fn, stop * speed) / speed
+        return (-mag * vt[0], -mag * vt[1], -mag * vt[2])
+
+    def _bushings(self, base: BodyState, inner1: BodyState, acc_b: Accumulator, acc_i: Accumulator) -> None:
+        k, c, ce = self.bushing_k, self.bushing_c, self.bushing_c_implicit
+        Rb, Ri = base.R, inner1.R
+        # relative rotation R_b^T R_i (reference: both at Table 1 orientation), small-angle vector
+        def col(m: tuple[float, ...], j: int) -> Vec:
+            return (m[j], m[3 + j], m[6 + j])
+
+        rel = [mul_t(Rb, col(Ri, j)) for j in range(3)]  # columns of R_b^T R_i
+        ax = 0.5 * (rel[1][2] - rel[2][1])
+        ay = 0.5 * (rel[2][0] - rel[0][2])
+        az = 0.5 * (rel[0][1] - rel[1][0])
+        wrel = mul_t(Rb, (inner1.w[0] - base.w[0], inner1.w[1] - base.w[1], inner1.w[2] - base.w[2]))
+        torque_local = (-k[3] * ax - c[3] * wrel[0], -k[4] * ay - c[4] * wrel[1], -k[5] * az - c[5] * wrel[2])
+        for r_i, r_b in zip(self.bushing_inner1, self.bushing_base, strict=True):
+            pi, vi = inner1.point(r_i)
+            pb, vb = base.point(r_b)
+            d = mul_t(Rb, (pi[0] - pb[0], pi[1] - pb[1], pi[2] - pb[2]))
+            vr = mul_t(Rb, (vi[0] - vb[0], vi[1] - vb[1], vi[2] - vb[2]))
+            f_local = (-k[0] * d[0] - ce[0] * vr[0], -k[1] * d[1] - ce[1] * vr[1], -k[2] * d[2] - ce[2] * vr[2])
+            f = mul(Rb, f_local)
+            acc_i.add(f, pi, inner1.c)
+            acc_b.add((-f[0], -f[1], -f[2]), pi, base.c)
+        t = mul(Rb, torque_local)
+        acc_i.tx += 2 * t[0]
+        acc_i.ty += 2 * t[1]
+        acc_i.tz += 2 * t[2]
+        acc_b.tx -= 2 * t[0]
+        acc_b.ty -= 2 * t[1]
+        acc_b.tz -= 2 * t[2]
+
+    def _rollers_on_base(self, base: BodyState, outer1: BodyState, acc_b: Accumulator, acc_o: Accumulator) -> None:
+        law, rr = self.roller_base_law, self.roller_radius
+        for r_local in self.roller1_local:
+            pc, vc = outer1.point(r_local)
+            rel_b = (pc[0] - base.c[0], pc[1] - base.c[1], pc[2] - base.c[2])
+            q = mul_t(base.R, rel_b)
+            vb = self._point_velocity(base, rel_b)
+            vr = mul_t(base.R, (vc[0] - vb[0], vc[1] - vb[1], vc[2] - vb[2]))
+            pen_down = self.track_z_base - (q[2] - rr)
+            pen_up = (q[2] + rr) - self.holddown_z_base
+            if pen_down > 0.0:
+                fn = forces.impact_normal_force(pen_down, -vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1)
+            elif pen_up > 0.0:
+                fn = -forces.impact_normal_force(pen_up, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1)
+            else:
+                continue
+            ft = self._friction((vr[0], vr[1], 0.0), abs(fn), law.mu_static, law.mu_dynamic, self.roller_stop)
+            f = mul(base.R, (ft[0], ft[1], fn))
+            acc_o.add(f, pc, outer1.c)
+            acc_b.add((-f[0], -f[1], -f[2]), pc, base.c)
+
+    def _rollers_on_platform(self, plat: BodyState, outer4: BodyState, acc_p: Accumulator, acc_o: Accumulator) -> None:
+        law, rr = self.roller_platform_law, self.roller_radius
+        for r_local in self.roller4_local:
+            pc, vc = outer4.point(r_local)
+            rel_p = (pc[0] - plat.c[0], pc[1] - plat.c[1], pc[2] - plat.c[2])
+            q = mul_t(plat.R, rel_p)
+            pen = (q[2] + rr) - self.underside_z_platform
+            if pen <= 0.0:
+                continue
+            vp = self._point_velocity(plat, rel_p)
+            vr = mul_t(plat.R, (vc[0] - vp[0], vc[1] - vp[1], vc[2] - vp[2]))
+            fn = forces.impact_normal_force(pen, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller4)
+            ft = self._friction((vr[0], vr[1], 0.0), fn, law.mu_static, law.mu_dynamic, self.roller_stop)
+            f = mul(plat.R, (ft[0], ft[1], -fn))  # pushes the roller down, the platform up
+            acc_o.add(f, pc, outer4.c)
+            acc_p.add((-f[0], -f[1], -f[2]), pc, plat.c)
+
+    def _stowed_stop(self, base: BodyState, plat: BodyState, acc_b: Accumulator, acc_p: Accumulator) -> None:
+        pp, vp = plat.point(self.platform_pin_local)
+        rel_b = (pp[0] - base.c[0], pp[1] - base.c[1], pp[2] - base.c[2])
+        q = mul_t(base.R, rel_b)
+        pen = self.stop_z_base - q[2]
+        if pen <= 0.0:
+            return
+        vb = self._point_velocity(base, rel_b)
+        vz = mul_t(base.R, (vp[0] - vb[0], vp[1] - vb[1], vp[2] - vb[2]))[2]
+        fn = max(0.0, self.stop_k * pen - self.stop_c * vz)
+        f = mul(base.R, (0.0, 0.0, fn))
+        acc_p.add(f, pp, plat.c)
+        acc_b.add((-f[0], -f[1], -f[2]), pp, base.c)
+
+    # ------------------------------------------------------------------ queries
+    def set_gravity(self, g: Vec) -> None:
+        self.gravity = g
+        self.p.setGravity(*g)
+
+    def part_states(self) -> dict[str, tuple[Vec, tuple[float, ...]]]:
+        """World CM and quaternion of every part."""
+        out = {}
+        c, q = self.p.getBasePositionAndOrientation(self.base_id)
+        out["base"] = (c, q)
+        c, q = self.p.getBasePositionAndOrientation(self.scissor_id)
+        out["inner_scissor_frame_1"] = (c, q)
+        names = list(self.link_index)
+        states = self.p.getLinkStates(self.scissor_id, list(range(len(names))), computeForwardKinematics=1)
+        for name, s in zip(names, states, strict=True):
+            out[name] = (s[0], s[1])
+        return out
+
+    def centre_of_gravity(self, include_loads: bool = True) -> Vec:
+        """Mass-weighted CM of the lift (with or without the platform loads), world frame."""
+        parts = self.params.parts
+        states = self.part_states()
+        names = [n for n in parts if include_loads or not n.startswith("load_")]
+        m = sum(parts[n]["mass_kg"] for n in names)
+        return tuple(sum(parts[n]["mass_kg"] * states[n][0][i] for n in names) / m for i in range(3))  # type: ignore[return-value]
+
+    def platform_state(self) -> BodyState:
+        return self._link_states()[2]
+
+    def platform_height(self) -> float:
+        """Height of the platform floor above the road at the rear pin, m."""
+        pt, _ = self.platform_state().point(self.floor_local)
+        return pt[2]
+
+    def base_state(self) -> BodyState:
+        return self._base_state(self.base_id)
+
+    def wheel_points(self) -> list[Vec]:
+        base = self.base_state()
+        return [base.point(w)[0] for w in self.wheel_local]
+
+    def kinetic_energy(self) -> float:
+        """Total kinetic energy of all parts, J (for energy checks)."""
+        parts = self.params.parts
+        total = 0.0
+        c, q = self.p.getBasePositionAndOrientation(self.base_id)
+        pairs = [("base", self.base_id, -1), ("inner_scissor_frame_1", self.scissor_id, -1)]
+        pairs += [(n, self.scissor_id, i) for n, i in self.link_index.items()]
+        for name, body, link in pairs:
+            if link == -1:
+                _, q = self.p.getBasePositionAndOrientation(body)
+                v, w = self.p.getBaseVelocity(body)
+            else:
+                s = self.p.getLinkState(body, link, computeLinkVelocity=1, computeForwardKinematics=1)
+                q, v, w = s[1], s[6], s[7]
+            R = quat_matrix(q)
+            wl = mul_t(R, w)
+            inertia = parts[name]["inertia_kg_m2"]
+            if name in ("actuator_cylinder", "actuator_boom"):
+                inertia = [inertia[0], inertia[1], inertia[2]]  # inertial frame holds Y on axis
+            m = parts[name]["mass_kg"]
+            total += 0.5 * m * (v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+            total += 0.5 * sum(inertia[i] * wl[i] ** 2 for i in range(3))
+        return total
+
+    def close(self) -> None:
+        self.p.disconnect()

@@ -1,0 +1,127 @@
+"""Road surfaces and the contact geometry of a wheel (a thin disc) or a point against them.
+
+Every terrain answers `wheel_contact(centre, axle, radius)` with (penetration, normal, point) for
+the deepest point of the disc, and `point_contact(point)` for a point-like contact (the pothole
+protection device). Normals point out of the road. Flat and sloped roads are planes (3D disc test);
+a curb and a pothole are profiles z(x) along the travel direction, checked in the wheel's plane.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+Vec = tuple[float, float, float]
+NO_CONTACT: tuple[float, Vec, Vec] = (0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+
+
+@dataclass
+class Plane:
+    """Road plane through the origin with unit normal (nx, ny, nz); tilt about X by `slope_rad`."""
+
+    slope_rad: float = 0.0
+
+    @property
+    def normal(self) -> Vec:
+        return (0.0, -math.sin(self.slope_rad), math.cos(self.slope_rad))
+
+    def wheel_contact(self, c: Vec, axle: Vec, r: float) -> tuple[float, Vec, Vec]:
+        n = self.normal
+        ndota = n[0] * axle[0] + n[1] * axle[1] + n[2] * axle[2]
+        # direction in the disc plane pointing most against the normal
+        dx, dy, dz = n[0] - ndota * axle[0], n[1] - ndota * axle[1], n[2] - ndota * axle[2]
+        norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if norm < 1e-12:
+            return NO_CONTACT
+        px, py, pz = c[0] - r * dx / norm, c[1] - r * dy / norm, c[2] - r * dz / norm
+        pen = -(n[0] * px + n[1] * py + n[2] * pz)
+        return (pen, n, (px, py, pz)) if pen > 0.0 else NO_CONTACT
+
+    def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
+        n = self.normal
+        pen = -(n[0] * p[0] + n[1] * p[1] + n[2] * p[2])
+        return (pen, n, p) if pen > 0.0 else NO_CONTACT
+
+
+class Profile:
+    """Road whose height depends on x alone (inside `y_range`; flat at z=0 outside it).
+
+    `points` is a polyline [(x, z), ...] from far behind to far ahead; a curb is a step up, a
+    pothole a rectangular dip. A disc is tested in its own plane against every segment and the
+    closest one wins, so rolling over an edge is continuous.
+    """
+
+    def __init__(self, points: list[tuple[float, float]], y_range: tuple[float, float] | None = None):
+        self.points = points
+        self.segments = list(zip(points[:-1], points[1:], strict=False))
+        self.y_range = y_range
+
+    def _applies(self, y: float) -> bool:
+        return self.y_range is None or self.y_range[0] <= y <= self.y_range[1]
+
+    def height(self, x: float, y: float) -> float:
+        if not self._applies(y):
+            return 0.0
+        best = self.points[0][1]
+        for (x0, z0), (x1, z1) in self.segments:
+            if x0 <= x <= x1 and x1 > x0:
+                best = z0 + (z1 - z0) * (x - x0) / (x1 - x0)
+        return best
+
+    def _closest(self, cx: float, cz: float) -> tuple[float, float, float]:
+        """Closest profile point (qx, qz) to (cx, cz) and its distance."""
+        best = (0.0, 0.0, math.inf)
+        for (x0, z0), (x1, z1) in self.segments:
+            ex, ez = x1 - x0, z1 - z0
+            ll = ex * ex + ez * ez
+            t = 0.0 if ll == 0 else max(0.0, min(1.0, ((cx - x0) * ex + (cz - z0) * ez) / ll))
+            qx, qz = x0 + t * ex, z0 + t * ez
+            d = math.hypot(cx - qx, cz - qz)
+            if d < best[2]:
+                best = (qx, qz, d)
+        return best
+
+    def wheel_contact(self, c: Vec, axle: Vec, r: float) -> tuple[float, Vec, Vec]:
+        if not self._applies(c[1]):
+            pen = r - c[2]
+            return (pen, (0.0, 0.0, 1.0), (c[0], c[1], 0.0)) if pen > 0 else NO_CONTACT
+        qx, qz, d = self._closest(c[0], c[2])
+        if d >= r or d < 1e-12:
+            return NO_CONTACT
+        n = ((c[0] - qx) / d, 0.0, (c[2] - qz) / d)
+        return (r - d, n, (qx, c[1], qz))
+
+    def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
+        """A point touching the profile; a point over a hole has nothing under it until it
+        reaches the hole's floor, and a point against an edge is pushed out along the edge normal
+        (the device striking the pothole's leading edge)."""
+        if not self._applies(p[1]):
+            pen = -p[2]
+            return (pen, (0.0, 0.0, 1.0), p) if pen > 0 else NO_CONTACT
+        surface = self.height(p[0], p[1])
+        if p[2] >= surface:
+            return NO_CONTACT
+        # inside the solid: push out through the nearest profile point
+        qx, qz, d = self._closest(p[0], p[2])
+        if d < 1e-12:
+            return NO_CONTACT
+        n = ((qx - p[0]) / d, 0.0, (qz - p[2]) / d)
+        return (d, n, p)
+
+
+def flat() -> Plane:
+    return Plane(0.0)
+
+
+def curb(x_face: float, height: float) -> Profile:
+    """A curb whose vertical face is at x = x_face, `height` above the road."""
+    return Profile([(-1e3, 0.0), (x_face, 0.0), (x_face, height), (1e3, height)])
+
+
+def pothole(x_lead: float, size: float, depth: float, y_centre: float) -> Profile:
+    """A square pothole `size` x `size`, `depth` deep, leading edge at x = x_lead, centred on y."""
+    return Profile(
+        [(-1e3, 0.0), (x_lead, 0.0), (x_lead, -depth), (x_lead + size, -depth),
+         (x_lead + size, 0.0), (1e3, 0.0)],
+        y_range=(y_centre - size / 2, y_centre + size / 2),
+    )
