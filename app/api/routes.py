@@ -5,15 +5,16 @@ from __future__ import annotations
 import csv
 import io
 import json
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Query, Response, status
+from fastapi import APIRouter, Path, Query, Response, status
 from sqlalchemy.orm import Session
 
 from app.api.deps import SessionsDep, SettingsDep, TokenDep
 from app.api.schemas import (
     BatchIn,
     BatchOut,
+    ErrorOut,
     HealthOut,
     PointOut,
     ProgressOut,
@@ -28,7 +29,19 @@ from app.store.db import transaction
 from app.store.models import Sweep
 from app.store.versions import physics_code_version
 
-router = APIRouter(prefix="/api")
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    code: {"model": ErrorOut, "description": text}
+    for code, text in [
+        (400, "malformed request body (not JSON or not UTF-8)"),
+        (401, "missing or wrong API token (write routes, when the server has one)"),
+        (404, "no such sweep, batch or result"),
+        (409, "conflicts with the sweep's state"),
+        (413, "request body too large"),
+        (503, "database unavailable or at another schema revision"),
+    ]
+}
+router = APIRouter(prefix="/api", responses=ERROR_RESPONSES)
+RowId = Annotated[int, Path(ge=1, le=2**31 - 1, description="row id")]
 CSV_COLUMNS = [
     "stiffness_ratio", "threshold", "unit", "simulations", "wall_s", "iso16368_rigid",
     "success", "message", "result_id", "job_id", "reused", "metrics", "provenance",
@@ -95,7 +108,7 @@ def submit_batch(body: BatchIn, sessions: SessionsDep, settings: SettingsDep, _:
 
 
 @router.get("/batches/{batch_id}", response_model=BatchOut)
-def read_batch(batch_id: int, sessions: SessionsDep):
+def read_batch(batch_id: RowId, sessions: SessionsDep):
     with transaction(sessions) as session:
         batch, items = sweeps.get_batch(session, batch_id)
         return BatchOut(id=batch.id, created_at=batch.created_at, sweeps=_sweep_out(session, items))
@@ -112,13 +125,13 @@ def list_sweeps(
 
 
 @router.get("/sweeps/{sweep_id}", response_model=SweepOut)
-def read_sweep(sweep_id: int, sessions: SessionsDep):
+def read_sweep(sweep_id: RowId, sessions: SessionsDep):
     with transaction(sessions) as session:
         return _sweep_out(session, [sweeps.get_sweep(session, sweep_id)])[0]
 
 
 @router.get("/sweeps/{sweep_id}/points", response_model=list[PointOut])
-def read_points(sweep_id: int, sessions: SessionsDep):
+def read_points(sweep_id: RowId, sessions: SessionsDep):
     """Every point with its status, attempts and last error."""
     with transaction(sessions) as session:
         return [
@@ -136,7 +149,7 @@ def read_points(sweep_id: int, sessions: SessionsDep):
 
 @router.get("/sweeps/{sweep_id}/results", response_model=list[ResultOut], responses=CSV_RESPONSE)
 def read_results(
-    sweep_id: int, sessions: SessionsDep, format: Literal["json", "csv"] = "json"
+    sweep_id: RowId, sessions: SessionsDep, format: Literal["json", "csv"] = "json"
 ) -> Any:
     """The computed points in stiffness-ratio order; `?format=csv` for a spreadsheet."""
     with transaction(sessions) as session:
@@ -175,14 +188,14 @@ def read_results(
 
 
 @router.post("/sweeps/{sweep_id}/cancel", response_model=SweepOut)
-def cancel_sweep(sweep_id: int, sessions: SessionsDep, _: TokenDep):
+def cancel_sweep(sweep_id: RowId, sessions: SessionsDep, _: TokenDep):
     """Cancel the queued points; points already running finish and are kept."""
     with transaction(sessions, write=True) as session:
         return _sweep_out(session, [sweeps.cancel_sweep(session, sweep_id)])[0]
 
 
 @router.delete("/sweeps/{sweep_id}", status_code=status.HTTP_204_NO_CONTENT)
-def delete_sweep(sweep_id: int, sessions: SessionsDep, _: TokenDep) -> Response:
+def delete_sweep(sweep_id: RowId, sessions: SessionsDep, _: TokenDep) -> Response:
     """Delete a sweep with its jobs and the results no other sweep uses."""
     with transaction(sessions, write=True) as session:
         sweeps.delete_sweep(session, sweep_id)
@@ -190,7 +203,7 @@ def delete_sweep(sweep_id: int, sessions: SessionsDep, _: TokenDep) -> Response:
 
 
 @router.get("/results/{result_id}/timeseries", response_model=TimeseriesOut)
-def read_timeseries(result_id: int, sessions: SessionsDep):
+def read_timeseries(result_id: RowId, sessions: SessionsDep):
     with transaction(sessions) as session:
         series = sweeps.get_timeseries(session, result_id)
         return TimeseriesOut(result_id=result_id, columns=series.columns, data=series.data)

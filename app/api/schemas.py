@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import io
 import math
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
@@ -187,6 +186,10 @@ class TimeseriesOut(BaseModel):
     data: list[list[Any]]
 
 
+class ErrorOut(BaseModel):
+    detail: Any
+
+
 class HealthOut(BaseModel):
     status: Literal["ok"]
     database: str
@@ -199,8 +202,12 @@ class HealthOut(BaseModel):
 
 def parse_force_csv(text: str) -> list[tuple[float, float]]:
     """Rows (time_s, force_N) of a force history; rejects bad rows and non-increasing time."""
+    try:
+        table = list(csv.reader(text.splitlines()))
+    except csv.Error as exc:
+        raise ValueError(f"not CSV: {exc}") from exc
     rows: list[tuple[float, float]] = []
-    for number, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+    for number, row in enumerate(table, start=1):
         if not row or (number == 1 and not _is_number(row[0])):
             continue  # blank line or header
         if len(row) != 2 or not (_is_number(row[0]) and _is_number(row[1])):
