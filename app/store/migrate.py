@@ -59,10 +59,10 @@ def ensure_schema(engine: Engine, database_url: str) -> str:
         if not tables:
             upgrade(database_url)
             return head
-        detail = f"it has tables ({', '.join(sorted(tables))}) but no schema revision"
+        action = "Point --db at an empty database (scissorlift creates its schema there)."
+        detail = f"it has tables ({', '.join(sorted(tables))}) but no scissorlift schema revision"
     else:
+        action = "Run `scissorlift db upgrade --db URL` first (after a backup)."
         detail = f"its schema is at revision {current}, this code expects {head}"
-    raise SchemaMismatch(
-        f"database {engine.url.render_as_string(hide_password=True)}: {detail}. "
-        f"Run `scissorlift db upgrade --db URL` first (after a backup)."
-    )
+    where = engine.url.render_as_string(hide_password=True)
+    raise SchemaMismatch(f"database {where}: {detail}. {action}")

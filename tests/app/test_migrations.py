@@ -54,6 +54,7 @@ def test_old_schema_is_refused_with_the_command_to_run(database_url: str, state:
             conn.execute(text("UPDATE alembic_version SET version_num = '0000'"))
         else:
             conn.execute(text("DROP TABLE alembic_version"))
-    with pytest.raises(SchemaMismatch, match="scissorlift db upgrade"):
+    expected = "scissorlift db upgrade" if state == "older revision" else "empty database"
+    with pytest.raises(SchemaMismatch, match=expected):
         migrate.ensure_schema(engine, database_url)
     engine.dispose()

@@ -1,0 +1,104 @@
+"""The service CLI against a live server (uvicorn on 127.0.0.1) with an in-process fake worker."""
+
+from __future__ import annotations
+
+import json
+import socket
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import typer
+import uvicorn
+from sqlalchemy import text
+from typer.testing import CliRunner
+
+from app.api.main import create_app
+from app.settings import Settings
+from app.store import migrate
+from app.store.db import make_engine
+from cli.service import register
+from tests.app.conftest import Store
+from tests.app.fake_jobs import run_fake_job
+from workers.loop import Worker, WorkerConfig
+
+runner = CliRunner()
+
+
+def cli() -> typer.Typer:
+    app = typer.Typer()
+    register(app)
+    return app
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture
+def server(store: Store, tmp_path: Path) -> Iterator[str]:
+    port = free_port()
+    app = create_app(Settings(database_url=store.url, frontend_dir=tmp_path / "none"))
+    uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    serving = threading.Thread(target=uv.run, daemon=True)
+    serving.start()
+    worker = Worker(store.sessions, WorkerConfig(poll_interval_s=0.05), runner=run_fake_job)
+    working = threading.Thread(target=worker.run, daemon=True)
+    working.start()
+    deadline = time.monotonic() + 10
+    while not uv.started and time.monotonic() < deadline:
+        time.sleep(0.05)
+    yield f"http://127.0.0.1:{port}"
+    worker.stop.set()
+    uv.should_exit = True
+    working.join(5)
+    serving.join(5)
+
+
+def test_submit_wait_status_and_results(server: str, tmp_path: Path):
+    body = tmp_path / "sweep.json"
+    body.write_text(json.dumps({"scenario": "tilt", "stiffness_ratios": [0.5, 1, 2]}))
+    submitted = runner.invoke(cli(), ["sweep", "submit", str(body), "--server", server, "--wait"])
+    assert submitted.exit_code == 0, submitted.output
+    assert "sweep 1: queued, 3 point(s)" in submitted.output
+    status = runner.invoke(cli(), ["sweep", "status", "1", "--server", server])
+    assert status.exit_code == 0 and "done; 3/3 done" in status.output
+    table = runner.invoke(cli(), ["sweep", "results", "1", "--server", server])
+    assert table.exit_code == 0 and "10.5" in table.output
+    exported = runner.invoke(cli(), ["sweep", "results", "1", "--server", server, "--csv"])
+    assert exported.output.splitlines()[0].startswith("stiffness_ratio,threshold,unit")
+    assert len(exported.output.splitlines()) == 4
+
+
+def test_submit_batch_and_bad_input(server: str, tmp_path: Path):
+    batch = tmp_path / "batch.json"
+    sweep = {"scenario": "lateral", "stiffness_ratios": [1.0]}
+    batch.write_text(json.dumps({"sweeps": [sweep, {**sweep, "stiffness_ratios": [3.0]}]}))
+    submitted = runner.invoke(cli(), ["sweep", "submit", str(batch), "--server", server])
+    assert submitted.exit_code == 0 and submitted.output.count("point(s)") == 2
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"scenario": "tilt", "stiffness_ratios": [99]}))
+    refused = runner.invoke(cli(), ["sweep", "submit", str(bad), "--server", server])
+    assert refused.exit_code == 1 and "0.05..20" in refused.output
+
+
+def test_db_upgrade_and_refusal_of_old_schema(empty_database_url: str):
+    upgraded = runner.invoke(cli(), ["db", "upgrade", "--db", empty_database_url])
+    assert upgraded.exit_code == 0 and migrate.head_revision() in upgraded.output
+    engine = make_engine(empty_database_url)
+    with engine.begin() as conn:
+        conn.execute(text("UPDATE alembic_version SET version_num = '0000'"))
+    engine.dispose()
+    refused = runner.invoke(cli(), ["worker", "--db", empty_database_url])
+    assert refused.exit_code == 1 and "scissorlift db upgrade" in refused.output
+
+
+def test_serve_refuses_public_binding_without_token(tmp_path: Path, monkeypatch):
+    monkeypatch.delenv("SCISSORLIFT_API_TOKEN", raising=False)
+    url = f"sqlite:///{tmp_path / 'x.db'}"
+    refused = runner.invoke(cli(), ["serve", "--host", "0.0.0.0", "--db", url, "--workers", "0"])
+    assert refused.exit_code == 2 and "SCISSORLIFT_API_TOKEN" in refused.output
