@@ -17,8 +17,11 @@ raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an 
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+import os
+import sys
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,6 +56,21 @@ LOOP_CLOSURES = (  # Table 2 joint id, link a, link b, pivot key
     (6, "outer_scissor_frame_2", "outer_scissor_frame_3", "ft2"),
     (9, "outer_scissor_frame_3", "outer_scissor_frame_4", "rt3"),
 )
+
+
+@contextlib.contextmanager
+def _stdout_silenced() -> Iterator[None]:
+    """pybullet's C code prints 'argv[0]=' on fd 1 when it connects; keep stdout clean (JSON)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
 
 
 def quat_y(angle: float) -> tuple[float, float, float, float]:
@@ -174,7 +192,8 @@ class LiftModel:
         self.external_loads: list[ExternalLoad] = []
         self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
-        self.p = BulletClient(connection_mode=pybullet.DIRECT)
+        with _stdout_silenced():
+            self.p = BulletClient(connection_mode=pybullet.DIRECT)
         self.p.setPhysicsEngineParameter(
             fixedTimeStep=self.dt, numSolverIterations=solver_iterations, numSubSteps=0,
             deterministicOverlappingPairs=1,
@@ -698,6 +717,47 @@ class LiftModel:
             m = parts[name]["mass_kg"]
             total += 0.5 * m * (v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
             total += 0.5 * sum(inertia[i] * wl[i] ** 2 for i in range(3))
+        return total
+
+    def potential_energy(self) -> float:
+        """Gravitational plus elastic energy of every spring element, J (for energy checks)."""
+        parts = self.params.parts
+        states = self.part_states()
+        g = self.gravity
+        total = -sum(
+            parts[n]["mass_kg"] * (g[0] * c[0] + g[1] * c[1] + g[2] * c[2]) for n, (c, _q) in states.items()
+        )
+        base = self._base_state(self.base_id)
+        inner1 = self._base_state(self.scissor_id)
+        outer1, outer4, plat = self._link_states()
+        axle = (base.R[1], base.R[4], base.R[7])
+        law = self.wheel_law
+        for local in self.wheel_local:
+            pen, _, _ = self.road.wheel_contact(base.point(local)[0], axle, self.wheel_radius)
+            if pen > 0:
+                total += law.k * pen ** (law.exponent + 1) / (law.exponent + 1)
+        k = self.bushing_k
+        for r_i, r_b in zip(self.bushing_inner1, self.bushing_base, strict=True):
+            pi, _ = inner1.point(r_i)
+            pb, _ = base.point(r_b)
+            d = mul_t(base.R, (pi[0] - pb[0], pi[1] - pb[1], pi[2] - pb[2]))
+            total += 0.5 * sum(k[i] * d[i] ** 2 for i in range(3))
+        lw, rr = self.roller_base_law, self.roller_radius
+        for r_local in self.roller1_local:
+            pc, _ = outer1.point(r_local)
+            q = mul_t(base.R, (pc[0] - base.c[0], pc[1] - base.c[1], pc[2] - base.c[2]))
+            for pen in (self.track_z_base - (q[2] - rr), (q[2] + rr) - self.holddown_z_base):
+                if pen > 0:
+                    total += lw.k * pen ** (lw.exponent + 1) / (lw.exponent + 1)
+        lw = self.roller_platform_law
+        for r_local in self.roller4_local:
+            pc, _ = outer4.point(r_local)
+            q = mul_t(plat.R, (pc[0] - plat.c[0], pc[1] - plat.c[1], pc[2] - plat.c[2]))
+            pen = (q[2] + rr) - self.underside_z_platform
+            if pen > 0:
+                total += lw.k * pen ** (lw.exponent + 1) / (lw.exponent + 1)
+        s = self.p.getJointState(self.scissor_id, self.boom_joint)[0]
+        total += 0.5 * self.act_k * (self.piston - s) ** 2
         return total
 
     def close(self) -> None:
