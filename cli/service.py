@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -20,7 +21,7 @@ from rich.table import Table
 
 from app.settings import Settings, get_settings
 
-console = Console()
+console = Console(soft_wrap=True)
 err_console = Console(stderr=True, soft_wrap=True)
 
 DbOption = Annotated[
@@ -92,6 +93,8 @@ def serve(
         f"scissorlift serving on [bold]http://{shown}:{port}/[/bold] "
         f"(API docs at /docs, {workers} worker(s), database {settings.database_url})"
     )
+    # uvicorn re-raises SIGTERM to the handler found at start; make that one unwind this frame.
+    signal.signal(signal.SIGTERM, _exit_on_signal)
     try:
         uvicorn.run(app, host=host, port=port, log_level="warning")
     finally:
@@ -101,6 +104,10 @@ def serve(
                 stop_workers(processes)
             except KeyboardInterrupt:
                 stop_workers(processes, timeout_s=30)
+
+
+def _exit_on_signal(signum: int, _frame: Any) -> None:
+    raise SystemExit(128 + signum)
 
 
 def worker(

@@ -55,5 +55,8 @@ def run_fake_job(kind: str, spec: dict[str, Any]) -> dict[str, Any]:
     }
     if kind == "response":
         result["metrics"] = {"peak_roll_deg": ratio}
-        result["timeseries"] = {"columns": ["time_s", "roll_deg"], "data": [[0.0, 0.0], [0.1, ratio]]}
+        result["timeseries"] = {
+            "columns": ["time_s", "roll_deg"],
+            "data": [[0.0, 0.0], [0.1, ratio]],
+        }
     return result

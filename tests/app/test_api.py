@@ -49,8 +49,14 @@ def test_submit_read_and_export_a_sweep(client: TestClient, store: Store):
     assert created.status_code == 201
     sweep = created.json()
     assert sweep["status"] == "queued"
-    assert sweep["progress"] == {"done": 0, "total": 3, "failed": 0, "queued": 3, "running": 0,
-                                 "cancelled": 0}
+    assert sweep["progress"] == {
+        "done": 0,
+        "total": 3,
+        "failed": 0,
+        "queued": 3,
+        "running": 0,
+        "cancelled": 0,
+    }
     assert run_queued_jobs(store) == 3
     read = client.get(f"/api/sweeps/{sweep['id']}").json()
     assert read["status"] == "done" and read["progress"]["done"] == 3
@@ -68,8 +74,17 @@ def test_submit_read_and_export_a_sweep(client: TestClient, store: Store):
 
 
 def test_batch_and_response_time_series(client: TestClient, store: Store):
-    body = {"sweeps": [TILT, {"kind": "response", "test": "curb", "stiffness_ratios": [1.5],
-                              "options": {"speed_m_per_s": 0.5}}]}
+    body = {
+        "sweeps": [
+            TILT,
+            {
+                "kind": "response",
+                "test": "curb",
+                "stiffness_ratios": [1.5],
+                "options": {"speed_m_per_s": 0.5},
+            },
+        ]
+    }
     batch = client.post("/api/batches", json=body)
     assert batch.status_code == 201 and len(batch.json()["sweeps"]) == 2
     run_queued_jobs(store)
@@ -101,8 +116,11 @@ def test_cancel_and_delete(client: TestClient):
         ({**TILT, "options": {"platform_height_m": 9}}, "options.platform_height_m", "0.99..5.8 m"),
         ({**TILT, "options": {"time_step_s": 0.1}}, "options.time_step_s", "0.00025..0.002 s"),
         ({**TILT, "options": {"speed_m_per_s": -1}}, "options.speed_m_per_s", "0..2.5 m/s"),
-        ({"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
-         "options.drop_height_m", "1.83..3.35 m"),
+        (
+            {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
+            "options.drop_height_m",
+            "1.83..3.35 m",
+        ),
         ({**TILT, "scenario": "flip"}, "scenario", "'tilt'"),
         ({"sweeps": []}, "sweeps", "1..50"),
     ],
@@ -112,12 +130,17 @@ def test_bad_input_gets_422_naming_field_and_range(client: TestClient, body, fie
     response = client.post(path, json=body)
     assert response.status_code == 422
     errors = response.json()["detail"]
-    assert any(e["field"] == field and field in e["msg"] and allowed in e["msg"] for e in errors), errors
+    assert any(e["field"] == field and field in e["msg"] and allowed in e["msg"] for e in errors), (
+        errors
+    )
 
 
 def test_force_history_and_options_belong_to_their_scenario(client: TestClient):
-    fall = {"scenario": "fall-arrest", "stiffness_ratios": [1],
-            "options": {"drop_height_m": 1.83, "force_csv": "time_s,force_N\n0,0\n0.1,5000\n"}}
+    fall = {
+        "scenario": "fall-arrest",
+        "stiffness_ratios": [1],
+        "options": {"drop_height_m": 1.83, "force_csv": "time_s,force_N\n0,0\n0.1,5000\n"},
+    }
     assert client.post("/api/sweeps", json=fall).status_code == 201
     bad = {**fall, "options": {"force_csv": "time_s,force_N\n0.1,1\n0.0,2\n"}}
     detail = client.post("/api/sweeps", json=bad).json()["detail"]
@@ -156,7 +179,9 @@ def test_health_docs_and_dashboard(store: Store, tmp_path: Path):
         queue.register_worker(s, "w1", "host", 1)
     with make_client(store.url, tmp_path, frontend_dir=frontend) as c:
         health = c.get("/api/health").json()
-        assert health["schema_revision"] == health["schema_expected"] and health["live_workers"] == 1
+        assert (
+            health["schema_revision"] == health["schema_expected"] and health["live_workers"] == 1
+        )
         assert c.get("/docs").status_code == 200
         assert "scissorlift" in c.get("/").text
         assert c.get("/api/sweeps/999").status_code == 404

@@ -57,8 +57,12 @@ def test_finish_stores_result_and_marks_done(store: Store):
     sweep_id = submit(store, [2.0], kind="response", scenario="curb")
     job = claim(store)
     assert job is not None
-    outcome = {"metrics": {"peak": float("nan")}, "success": True, "provenance": {"dt": 1e-3},
-               "timeseries": {"columns": ["time_s", "x_m"], "data": [[0, 1.5]]}}
+    outcome = {
+        "metrics": {"peak": float("nan")},
+        "success": True,
+        "provenance": {"dt": 1e-3},
+        "timeseries": {"columns": ["time_s", "x_m"], "data": [[0, 1.5]]},
+    }
     result_id = finish(store, job, outcome)
     assert progress(store, sweep_id).done == 1
     with transaction(store.sessions) as s:
@@ -157,7 +161,7 @@ def test_release_gives_job_back_without_counting_attempt(store: Store):
 
 
 def test_point_computed_before_is_reused(store: Store):
-    first = submit(store, [0.5, 1.0])
+    submit(store, [0.5, 1.0])
     while (job := claim(store)) is not None:
         finish(store, job)
     second = submit(store, [1.0, 2.0])
@@ -181,7 +185,7 @@ def test_point_computed_before_is_reused(store: Store):
     assert claim(store) is None
     assert progress(store, fourth).done == 1
     with transaction(store.sessions) as s:
-        (job_row, _r, _t), = sweeps.sweep_points(s, fourth)
+        ((job_row, _r, _t),) = sweeps.sweep_points(s, fourth)
         assert job_row.reused and job_row.result_id is not None
 
 
