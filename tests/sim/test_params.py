@@ -1,0 +1,49 @@
+"""Parameters: Table 5 units, the stiffness ratio of eq. 27, validation of overrides."""
+
+import pytest
+
+from sim.limits import InputError
+from sim.params import LiftParams, ParamError
+
+
+def test_mmks_reading_of_contact_stiffness():
+    p = LiftParams.default()
+    assert p.contact_law(1).k == pytest.approx(1.39e6 / 1000 * 1000**1.5)  # 4.40e7 N/m^1.5
+    si = p.with_overrides({"contact_stiffness_units": "si"})
+    assert si.contact_law(1).k == pytest.approx(1.39e6)
+    # exponent-1 contacts would read the same either way; the bushings are linear
+    assert si.bushing_gains() == p.bushing_gains()
+
+
+def test_stiffness_ratio_scales_exactly_the_eq27_elements():
+    base, sr = LiftParams.default(), LiftParams.default().with_overrides({"stiffness_ratio": 2.5})
+    kb, cb = base.bushing_gains()
+    ks, cs = sr.bushing_gains()
+    assert ks[2] == pytest.approx(2.5 * kb[2]) and cs[2] == pytest.approx(2.5 * cb[2])
+    assert ks[:2] + ks[3:] == kb[:2] + kb[3:] and cs[:2] + cs[3:] == cb[:2] + cb[3:]
+    assert sr.contact_law(4).k == pytest.approx(2.5 * base.contact_law(4).k)
+    assert sr.contact_law(4).cmax == pytest.approx(2.5 * base.contact_law(4).cmax)
+    for cid in (1, 2, 3, 5):
+        assert sr.contact_law(cid) == base.contact_law(cid)
+    assert sr.actuator_gains() == base.actuator_gains()
+
+
+def test_override_validation_names_the_field():
+    with pytest.raises(ParamError, match="geometry.nope"):
+        LiftParams.default().with_overrides({"geometry.nope": 1.0})
+    with pytest.raises(InputError, match=r"stiffness_ratio=100.*0.05..20"):
+        LiftParams.default().with_overrides({"stiffness_ratio": 100})
+    with pytest.raises(InputError):
+        LiftParams.default().with_overrides({"stiffness_ratio": float("nan")})
+
+
+def test_hash_changes_with_any_value_and_not_otherwise():
+    a, b = LiftParams.default(), LiftParams.default()
+    assert a.hash == b.hash
+    assert a.with_overrides({"geometry.track_m": 0.7}).hash != a.hash
+
+
+def test_unloaded_drops_only_the_two_loads():
+    p = LiftParams.default().with_overrides({"loads_on": False})
+    assert sum(x["mass_kg"] for x in p.parts.values()) == pytest.approx(1170.0, abs=0.1)
+    assert sum(x["mass_kg"] for x in LiftParams.default().parts.values()) == pytest.approx(1419.0, abs=0.1)
