@@ -1,4 +1,4 @@
-"""The `scissorlift` command line: model checks (cg, response) and, from cli.service, the service."""
+"""The `scissorlift` command line: model checks (cg, response); cli.service adds the service."""
 
 from __future__ import annotations
 
@@ -14,7 +14,9 @@ from rich.table import Table
 
 from sim.limits import PLATFORM_HEIGHT_M, RESPONSE_TESTS, InputError
 
-app = typer.Typer(help="Dynamic scissor-lift tip-over model (after Hartsell, 2010).", no_args_is_help=True)
+app = typer.Typer(
+    help="Dynamic scissor-lift tip-over model (after Hartsell, 2010).", no_args_is_help=True
+)
 console = Console()
 
 
@@ -33,7 +35,9 @@ def _thesis_cg_rows() -> dict[float, dict[str, float]]:
 
 @app.command()
 def cg(
-    height: Annotated[list[float], typer.Option("--height", help="platform height, m (repeat)")] = [5.8],  # noqa: B006
+    height: Annotated[
+        list[float] | None, typer.Option("--height", help="platform height, m")
+    ] = None,
     unloaded: Annotated[bool, typer.Option(help="without the platform loads (Table 6)")] = False,
     ratio: Annotated[float, typer.Option(help="stiffness ratio (eq. 27)")] = 1.0,
     time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
@@ -46,10 +50,13 @@ def cg(
     from sim.params import LiftParams
     from sim.provenance import provenance
 
+    height = height or [5.8]
     try:
         for h in height:
             PLATFORM_HEIGHT_M.check("height", h)
-        params = LiftParams.default().with_overrides({"loads_on": not unloaded, "stiffness_ratio": ratio})
+        params = LiftParams.default().with_overrides(
+            {"loads_on": not unloaded, "stiffness_ratio": ratio}
+        )
     except InputError as err:
         _fail(err)
     x_ref = params.geometry["wheel_centre_x_m"]
@@ -57,16 +64,22 @@ def cg(
     for h in height:
         model = settled_lift(params, h, time_step)
         x, y, z = model.centre_of_gravity()
-        rows.append({
-            "platform_height_m": round(model.platform_height(), 5),
-            "requested_height_m": h,
-            "x_m": round(x - x_ref, 5), "y_m": round(y, 8), "z_m": round(z, 5),
-        })  # fmt: skip
+        rows.append(
+            {
+                "platform_height_m": round(model.platform_height(), 5),
+                "requested_height_m": h,
+                "x_m": round(x - x_ref, 5),
+                "y_m": round(y, 8),
+                "z_m": round(z, 5),
+            }
+        )
         model.close()
     if as_json:
         prov = provenance(params, time_step, unloaded=unloaded)
         for r in rows:
-            r["provenance"] = {k: prov[k] for k in ("params_hash", "time_step_s", "engine", "code_version")}
+            r["provenance"] = {
+                k: prov[k] for k in ("params_hash", "time_step_s", "engine", "code_version")
+            }
         typer.echo(json.dumps(rows, indent=2))
         return
     thesis = _thesis_cg_rows()
@@ -77,7 +90,10 @@ def cg(
         ref = thesis.get(round(r["requested_height_m"], 3)) if unloaded else None
         cells = [f"{r['requested_height_m']:.3f}", f"{r['x_m'] * 1e3:.1f}", f"{r['z_m'] * 1e3:.1f}"]
         if ref:
-            cells += [f"{ref[k] * 1e3:.0f}" for k in ("thesis_model_x_m", "thesis_model_z_m", "measured_x_m", "measured_z_m")]
+            cells += [
+                f"{ref[k] * 1e3:.0f}"
+                for k in ("thesis_model_x_m", "thesis_model_z_m", "measured_x_m", "measured_z_m")
+            ]
         else:
             cells += ["-"] * 4
         table.add_row(*cells)
@@ -92,7 +108,9 @@ def response(
     time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
     duration: Annotated[float, typer.Option(help="simulated time, s")] = 8.0,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
-    csv_file: Annotated[Path | None, typer.Option("--csv", help="write the time series here")] = None,
+    csv_file: Annotated[
+        Path | None, typer.Option("--csv", help="write the time series here")
+    ] = None,
 ) -> None:
     """The thesis's dynamic validation tests at full height (section 4.1)."""
     from sim.params import LiftParams
@@ -112,10 +130,23 @@ def response(
             writer.writerow(cols)
             for row in zip(*(result.timeseries[c] for c in cols), strict=True):
                 writer.writerow([f"{v:.6g}" for v in row])
-    metrics = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in result.metrics.items()}
+    metrics = {
+        k: (None if isinstance(v, float) and math.isnan(v) else v)
+        for k, v in result.metrics.items()
+    }
     if as_json:
         prov = {k: v for k, v in result.provenance.items() if k != "params"}
-        typer.echo(json.dumps({"metrics": metrics, "success": result.success, "message": result.message, "provenance": prov}, indent=2))
+        typer.echo(
+            json.dumps(
+                {
+                    "metrics": metrics,
+                    "success": result.success,
+                    "message": result.message,
+                    "provenance": prov,
+                },
+                indent=2,
+            )
+        )
         return
     table = Table(title=f"{test} response, {speed} m/s, SR {ratio:g}")
     table.add_column("metric")

@@ -101,17 +101,27 @@ def damped_sine_fit(t: np.ndarray, x: np.ndarray, frequency_hz: float) -> dict[s
     for phi0 in (0.0, math.pi / 2, math.pi, 3 * math.pi / 2):
         try:
             popt, _ = optimize.curve_fit(
-                model, t0, y, p0=(a0, 0.05, frequency_hz, phi0),
-                bounds=([0, 0, 0.5 * frequency_hz, -10], [10 * a0 + 1e-9, 0.9, 2 * frequency_hz, 10]),
+                model,
+                t0,
+                y,
+                p0=(a0, 0.05, frequency_hz, phi0),
+                bounds=(
+                    [0, 0, 0.5 * frequency_hz, -10],
+                    [10 * a0 + 1e-9, 0.9, 2 * frequency_hz, 10],
+                ),
                 maxfev=4000,
-            )  # fmt: skip
+            )
         except RuntimeError:
             continue
         err = float(np.sum((model(t0, *popt) - y) ** 2))
         if best is None or err < best[0]:
             best = (err, popt)
     if best is None:
-        return {"frequency_hz": float("nan"), "damping_ratio": float("nan"), "log_decrement": float("nan")}
+        return {
+            "frequency_hz": float("nan"),
+            "damping_ratio": float("nan"),
+            "log_decrement": float("nan"),
+        }
     _, (a, zeta, f, _phi) = best
     return {
         "frequency_hz": float(f),

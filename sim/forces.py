@@ -100,7 +100,7 @@ def bushing_force(
 def spring_damper_force(
     length: float, length_rate: float, k: float, c: float, free_length: float, preload: float = 0.0
 ) -> float:
-    """Translational spring-damper (eq. 15): F = -C dr/dt - K (r - l) + F1, positive pushes apart."""
+    """Spring-damper (eq. 15): F = -C dr/dt - K (r - l) + F1; positive pushes apart."""
     return -c * length_rate - k * (length - free_length) + preload
 
 

@@ -100,7 +100,10 @@ class Kinematics:
     def actuator_pins(self, theta: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """XZ of the cylinder pin (on inner frame 1) and the boom pin (on inner frame 3)."""
         out = []
-        for arm, pin0 in (("inner_scissor_frame_1", self.cyl_pin0), ("inner_scissor_frame_3", self.boom_pin0)):
+        for arm, pin0 in (
+            ("inner_scissor_frame_1", self.cyl_pin0),
+            ("inner_scissor_frame_3", self.boom_pin0),
+        ):
             c0 = self.level_pins(arm_level(arm), self.theta0)["centre"]
             c = self.level_pins(arm_level(arm), theta)["centre"]
             dx, dz = rot_y(self.arm_pitch(arm, theta), pin0[0] - c0[0], pin0[1] - c0[1])
@@ -119,7 +122,9 @@ class Kinematics:
         lift = 4.0 * self.L * (math.sin(theta) - math.sin(self.theta0))
         a, b = self.actuator_pins(theta)
         a0, b0 = self.actuator_pins(self.theta0)
-        act_pitch = math.atan2(-(b[1] - a[1]), b[0] - a[0]) - math.atan2(-(b0[1] - a0[1]), b0[0] - a0[0])
+        act_pitch = math.atan2(-(b[1] - a[1]), b[0] - a[0]) - math.atan2(
+            -(b0[1] - a0[1]), b0[0] - a0[0]
+        )
         for name, part in parts.items():
             x, y, z = part["cm_m"]
             if name in ARM_SENSE:

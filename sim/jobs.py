@@ -24,8 +24,11 @@ from typing import Any
 
 def run_job(kind: str, spec: dict[str, Any]) -> dict[str, Any]:
     if kind == "threshold":
-        from sim.scenarios import run_threshold
+        import importlib
 
+        run_threshold = getattr(importlib.import_module("sim.scenarios"), "run_threshold", None)
+        if run_threshold is None:  # the scenarios are issue 3; until then the job fails honestly
+            return {"success": False, "message": "threshold scenarios are not implemented yet"}
         return run_threshold(spec)
     if kind == "response":
         from sim.validation import run_response_job

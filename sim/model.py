@@ -28,7 +28,8 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from sim import forces, terrain as terrain_mod
+from sim import forces
+from sim import terrain as terrain_mod
 from sim.geometry import Kinematics, rot_y
 from sim.params import LiftParams, check_time_step
 
@@ -80,12 +81,28 @@ def quat_y(angle: float) -> tuple[float, float, float, float]:
 def quat_matrix(q: tuple[float, ...]) -> tuple[float, ...]:
     """Row-major 3x3 rotation of a unit quaternion (x, y, z, w)."""
     x, y, z, w = q
-    xx, yy, zz, xy, xz, yz, wx, wy, wz = x * x, y * y, z * z, x * y, x * z, y * z, w * x, w * y, w * z
+    xx, yy, zz, xy, xz, yz, wx, wy, wz = (
+        x * x,
+        y * y,
+        z * z,
+        x * y,
+        x * z,
+        y * z,
+        w * x,
+        w * y,
+        w * z,
+    )
     return (
-        1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy),
-        2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx),
-        2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy),
-    )  # fmt: skip
+        1 - 2 * (yy + zz),
+        2 * (xy - wz),
+        2 * (xz + wy),
+        2 * (xy + wz),
+        1 - 2 * (xx + zz),
+        2 * (yz - wx),
+        2 * (xz - wy),
+        2 * (yz + wx),
+        1 - 2 * (xx + yy),
+    )
 
 
 def mul(m: tuple[float, ...], v: Vec) -> Vec:
@@ -120,7 +137,11 @@ class BodyState:
         w, v = self.w, self.v
         return (
             (self.c[0] + rx, self.c[1] + ry, self.c[2] + rz),
-            (v[0] + w[1] * rz - w[2] * ry, v[1] + w[2] * rx - w[0] * rz, v[2] + w[0] * ry - w[1] * rx),
+            (
+                v[0] + w[1] * rz - w[2] * ry,
+                v[1] + w[2] * rx - w[0] * rz,
+                v[2] + w[0] * ry - w[1] * rx,
+            ),
         )
 
 
@@ -157,11 +178,27 @@ class Record:
     rows: list[tuple[float, ...]] = field(default_factory=list)
 
     COLUMNS = (
-        "t_s", "platform_x_m", "platform_y_m", "platform_z_m", "qx", "qy", "qz", "qw",
-        "sensor_vx", "sensor_vy", "sensor_vz",
-        "wheel_fl_N", "wheel_fr_N", "wheel_rl_N", "wheel_rr_N",
-        "base_x_m", "base_vx_m_per_s", "ext_fx_N", "ext_fy_N", "ext_fz_N",
-    )  # fmt: skip
+        "t_s",
+        "platform_x_m",
+        "platform_y_m",
+        "platform_z_m",
+        "qx",
+        "qy",
+        "qz",
+        "qw",
+        "sensor_vx",
+        "sensor_vy",
+        "sensor_vz",
+        "wheel_fl_N",
+        "wheel_fr_N",
+        "wheel_rl_N",
+        "wheel_rr_N",
+        "base_x_m",
+        "base_vx_m_per_s",
+        "ext_fx_N",
+        "ext_fy_N",
+        "ext_fz_N",
+    )
 
     def arrays(self) -> dict[str, np.ndarray]:
         data = np.asarray(self.rows, dtype=float).reshape(-1, len(self.COLUMNS))
@@ -192,12 +229,15 @@ class LiftModel:
         self.external_loads: list[ExternalLoad] = []
         self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
+        self.height_error_m = 0.0  # requested minus reached platform height after settling
         with _stdout_silenced():
             self.p = BulletClient(connection_mode=pybullet.DIRECT)
         self.p.setPhysicsEngineParameter(
-            fixedTimeStep=self.dt, numSolverIterations=solver_iterations, numSubSteps=0,
+            fixedTimeStep=self.dt,
+            numSolverIterations=solver_iterations,
+            numSubSteps=0,
             deterministicOverlappingPairs=1,
-        )  # fmt: skip
+        )
         self.p.setGravity(*self.gravity)
         self._build()
         self._prepare_forces()
@@ -236,9 +276,13 @@ class LiftModel:
             baseMass=base["mass_kg"], basePosition=base["cm_m"], baseOrientation=(0, 0, 0, 1)
         )
         p.changeDynamics(
-            self.base_id, -1, mass=base["mass_kg"], localInertiaDiagonal=base["inertia_kg_m2"],
-            linearDamping=0.0, angularDamping=0.0,
-        )  # fmt: skip
+            self.base_id,
+            -1,
+            mass=base["mass_kg"],
+            localInertiaDiagonal=base["inertia_kg_m2"],
+            linearDamping=0.0,
+            angularDamping=0.0,
+        )
 
         # the scissor multibody
         links = [lk for lk in SCISSOR_LINKS if lk[0] in parts]
@@ -252,11 +296,26 @@ class LiftModel:
             else:
                 x, z = piv[key]
                 frame_pos[name] = (x, 0.0, z)
-        args: dict[str, list] = {k: [] for k in (
-            "linkMasses", "linkCollisionShapeIndices", "linkVisualShapeIndices", "linkPositions",
-            "linkOrientations", "linkInertialFramePositions", "linkInertialFrameOrientations",
-            "linkParentIndices", "linkJointTypes", "linkJointAxis")}  # fmt: skip
-        jtypes = {"revolute": p.JOINT_REVOLUTE, "fixed": p.JOINT_FIXED, "prismatic": p.JOINT_PRISMATIC}
+        args: dict[str, list] = {
+            k: []
+            for k in (
+                "linkMasses",
+                "linkCollisionShapeIndices",
+                "linkVisualShapeIndices",
+                "linkPositions",
+                "linkOrientations",
+                "linkInertialFramePositions",
+                "linkInertialFrameOrientations",
+                "linkParentIndices",
+                "linkJointTypes",
+                "linkJointAxis",
+            )
+        }
+        jtypes = {
+            "revolute": p.JOINT_REVOLUTE,
+            "fixed": p.JOINT_FIXED,
+            "prismatic": p.JOINT_PRISMATIC,
+        }
         for name, parent, _key, jtype in links:
             pp, pitch_p = frame_pos[parent], frame_pitch[parent]
             d = (frame_pos[name][0] - pp[0], frame_pos[name][1] - pp[1], frame_pos[name][2] - pp[2])
@@ -275,18 +334,27 @@ class LiftModel:
             args["linkJointTypes"].append(jtypes[jtype])
             args["linkJointAxis"].append(act_axis_local if jtype == "prismatic" else (0, 1, 0))
         self.scissor_id = p.createMultiBody(
-            baseMass=parts[root]["mass_kg"], basePosition=poses[root].cm,
-            baseOrientation=quat_y(frame_pitch[root]), **args,
-        )  # fmt: skip
+            baseMass=parts[root]["mass_kg"],
+            basePosition=poses[root].cm,
+            baseOrientation=quat_y(frame_pitch[root]),
+            **args,
+        )
         p.changeDynamics(
-            self.scissor_id, -1, mass=parts[root]["mass_kg"],
-            localInertiaDiagonal=parts[root]["inertia_kg_m2"], linearDamping=0.0, angularDamping=0.0,
-        )  # fmt: skip
+            self.scissor_id,
+            -1,
+            mass=parts[root]["mass_kg"],
+            localInertiaDiagonal=parts[root]["inertia_kg_m2"],
+            linearDamping=0.0,
+            angularDamping=0.0,
+        )
         for name, i in self.link_index.items():
             p.changeDynamics(
-                self.scissor_id, i, mass=parts[name]["mass_kg"],
-                localInertiaDiagonal=parts[name]["inertia_kg_m2"], jointDamping=0.0,
-            )  # fmt: skip
+                self.scissor_id,
+                i,
+                mass=parts[name]["mass_kg"],
+                localInertiaDiagonal=parts[name]["inertia_kg_m2"],
+                jointDamping=0.0,
+            )
         for j in range(p.getNumJoints(self.scissor_id)):
             p.setJointMotorControl2(self.scissor_id, j, p.VELOCITY_CONTROL, force=0.0)
         self.boom_joint = self.link_index["actuator_boom"]
@@ -298,9 +366,15 @@ class LiftModel:
             ra = self._local_from_world(la, (x, 0.0, z))
             rb = self._local_from_world(lb, (x, 0.0, z))
             cid = p.createConstraint(
-                self.scissor_id, self.link_index[la], self.scissor_id, self.link_index[lb],
-                p.JOINT_POINT2POINT, (0, 0, 0), ra, rb,
-            )  # fmt: skip
+                self.scissor_id,
+                self.link_index[la],
+                self.scissor_id,
+                self.link_index[lb],
+                p.JOINT_POINT2POINT,
+                (0, 0, 0),
+                ra,
+                rb,
+            )
             p.changeConstraint(cid, maxForce=1e8)
             self.constraints.append(cid)
         self.piston = 0.0  # pseudo-piston position in the boom joint's coordinate, m
@@ -347,11 +421,16 @@ class LiftModel:
         self.v_stiction = fric["stiction_velocity_m_per_s"]
         self.v_transition = fric["transition_velocity_m_per_s"]
 
-        rr, wb, wr = g["roller_radius_m"], g["bushing_lateral_spacing_m"], g["roller_lateral_spacing_m"]
+        rr, wb, wr = (
+            g["roller_radius_m"],
+            g["bushing_lateral_spacing_m"],
+            g["roller_lateral_spacing_m"],
+        )
         self.roller_radius = rr
         foot_x, foot_z = piv["rb1"]
         self.bushing_inner1 = [
-            self._local_from_world("inner_scissor_frame_1", (foot_x, s * wb / 2, foot_z)) for s in (1, -1)
+            self._local_from_world("inner_scissor_frame_1", (foot_x, s * wb / 2, foot_z))
+            for s in (1, -1)
         ]
         self.bushing_base = [
             (foot_x - base_cm[0], s * wb / 2 - base_cm[1], foot_z - base_cm[2]) for s in (1, -1)
@@ -435,7 +514,9 @@ class LiftModel:
         base_cm = self.params.parts["base"]["cm_m"]
         x, z = self.pivots["fb1"]
         roller_on_base = (x - base_cm[0], 0.0, z - base_cm[2])
-        self.m_roller1 = pair(probe(sid, self.i_outer1, roller_b, 2), probe(bid, -1, roller_on_base, 2))
+        self.m_roller1 = pair(
+            probe(sid, self.i_outer1, roller_b, 2), probe(bid, -1, roller_on_base, 2)
+        )
         plat = "main_platform_and_extension"
         hx, hz = self.pivots["ft4"]
         self.m_roller4 = pair(
@@ -444,7 +525,8 @@ class LiftModel:
         )
         self.m_wheel = [probe(bid, -1, self.wheel_local[0], a) for a in range(3)]
         self.bushing_c_implicit = [
-            c / (1.0 + c * self.dt / m) for c, m in zip(self.bushing_c[:3], self.m_bushing, strict=True)
+            c / (1.0 + c * self.dt / m)
+            for c, m in zip(self.bushing_c[:3], self.m_bushing, strict=True)
         ]
         self.dtm_wheel = self.dt / self.m_wheel[2]
         self.dtm_roller1 = self.dt / self.m_roller1
@@ -454,11 +536,15 @@ class LiftModel:
 
     def effective_masses(self) -> dict[str, float]:
         return {
-            "bushing_x_kg": self.m_bushing[0], "bushing_y_kg": self.m_bushing[1],
-            "bushing_z_kg": self.m_bushing[2], "roller_base_kg": self.m_roller1,
-            "roller_platform_kg": self.m_roller4, "wheel_x_kg": self.m_wheel[0],
-            "wheel_y_kg": self.m_wheel[1], "wheel_z_kg": self.m_wheel[2],
-        }  # fmt: skip
+            "bushing_x_kg": self.m_bushing[0],
+            "bushing_y_kg": self.m_bushing[1],
+            "bushing_z_kg": self.m_bushing[2],
+            "roller_base_kg": self.m_roller1,
+            "roller_platform_kg": self.m_roller4,
+            "wheel_x_kg": self.m_wheel[0],
+            "wheel_y_kg": self.m_wheel[1],
+            "wheel_z_kg": self.m_wheel[2],
+        }
 
     # ------------------------------------------------------------------ state
     def _base_state(self, body: int) -> BodyState:
@@ -468,9 +554,11 @@ class LiftModel:
 
     def _link_states(self) -> list[BodyState]:
         states = self.p.getLinkStates(
-            self.scissor_id, [self.i_outer1, self.i_outer4, self.i_platform],
-            computeLinkVelocity=1, computeForwardKinematics=1,
-        )  # fmt: skip
+            self.scissor_id,
+            [self.i_outer1, self.i_outer4, self.i_platform],
+            computeLinkVelocity=1,
+            computeForwardKinematics=1,
+        )
         return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7]) for s in states]
 
     # ------------------------------------------------------------------ one step
@@ -515,9 +603,7 @@ class LiftModel:
             _, vs = plat.point(self.sensor_local)
             q = p.getLinkState(self.scissor_id, self.i_platform)[1]
             wf = self.last_wheel_forces
-            self.record.rows.append(
-                (self.t, *plat.c, *q, *vs, *wf, base.c[0], base.v[0], *ext)
-            )
+            self.record.rows.append((self.t, *plat.c, *q, *vs, *wf, base.c[0], base.v[0], *ext))
         p.stepSimulation()
         self.t += self.dt
 
@@ -536,7 +622,9 @@ class LiftModel:
             rel = (pt[0] - base.c[0], pt[1] - base.c[1], pt[2] - base.c[2])
             vp = self._point_velocity(base, rel)
             vn = vp[0] * n[0] + vp[1] * n[1] + vp[2] * n[2]
-            fn = forces.impact_normal_force(pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel)
+            fn = forces.impact_normal_force(
+                pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel
+            )
             wf[i] = fn
             vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
             ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
@@ -550,7 +638,9 @@ class LiftModel:
             if pen <= 0.0:
                 continue
             vn = vp[0] * n[0] + vp[1] * n[1] + vp[2] * n[2]
-            fn = forces.impact_normal_force(pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel)
+            fn = forces.impact_normal_force(
+                pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel
+            )
             vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
             ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
             acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
@@ -572,9 +662,12 @@ class LiftModel:
         mag = min(mu * fn, stop * speed) / speed
         return (-mag * vt[0], -mag * vt[1], -mag * vt[2])
 
-    def _bushings(self, base: BodyState, inner1: BodyState, acc_b: Accumulator, acc_i: Accumulator) -> None:
+    def _bushings(
+        self, base: BodyState, inner1: BodyState, acc_b: Accumulator, acc_i: Accumulator
+    ) -> None:
         k, c, ce = self.bushing_k, self.bushing_c, self.bushing_c_implicit
         Rb, Ri = base.R, inner1.R
+
         # relative rotation R_b^T R_i (reference: both at Table 1 orientation), small-angle vector
         def col(m: tuple[float, ...], j: int) -> Vec:
             return (m[j], m[3 + j], m[6 + j])
@@ -583,14 +676,24 @@ class LiftModel:
         ax = 0.5 * (rel[1][2] - rel[2][1])
         ay = 0.5 * (rel[2][0] - rel[0][2])
         az = 0.5 * (rel[0][1] - rel[1][0])
-        wrel = mul_t(Rb, (inner1.w[0] - base.w[0], inner1.w[1] - base.w[1], inner1.w[2] - base.w[2]))
-        torque_local = (-k[3] * ax - c[3] * wrel[0], -k[4] * ay - c[4] * wrel[1], -k[5] * az - c[5] * wrel[2])
+        wrel = mul_t(
+            Rb, (inner1.w[0] - base.w[0], inner1.w[1] - base.w[1], inner1.w[2] - base.w[2])
+        )
+        torque_local = (
+            -k[3] * ax - c[3] * wrel[0],
+            -k[4] * ay - c[4] * wrel[1],
+            -k[5] * az - c[5] * wrel[2],
+        )
         for r_i, r_b in zip(self.bushing_inner1, self.bushing_base, strict=True):
             pi, vi = inner1.point(r_i)
             pb, vb = base.point(r_b)
             d = mul_t(Rb, (pi[0] - pb[0], pi[1] - pb[1], pi[2] - pb[2]))
             vr = mul_t(Rb, (vi[0] - vb[0], vi[1] - vb[1], vi[2] - vb[2]))
-            f_local = (-k[0] * d[0] - ce[0] * vr[0], -k[1] * d[1] - ce[1] * vr[1], -k[2] * d[2] - ce[2] * vr[2])
+            f_local = (
+                -k[0] * d[0] - ce[0] * vr[0],
+                -k[1] * d[1] - ce[1] * vr[1],
+                -k[2] * d[2] - ce[2] * vr[2],
+            )
             f = mul(Rb, f_local)
             acc_i.add(f, pi, inner1.c)
             acc_b.add((-f[0], -f[1], -f[2]), pi, base.c)
@@ -602,7 +705,9 @@ class LiftModel:
         acc_b.ty -= 2 * t[1]
         acc_b.tz -= 2 * t[2]
 
-    def _rollers_on_base(self, base: BodyState, outer1: BodyState, acc_b: Accumulator, acc_o: Accumulator) -> None:
+    def _rollers_on_base(
+        self, base: BodyState, outer1: BodyState, acc_b: Accumulator, acc_o: Accumulator
+    ) -> None:
         law, rr = self.roller_base_law, self.roller_radius
         for r_local in self.roller1_local:
             pc, vc = outer1.point(r_local)
@@ -613,17 +718,25 @@ class LiftModel:
             pen_down = self.track_z_base - (q[2] - rr)
             pen_up = (q[2] + rr) - self.holddown_z_base
             if pen_down > 0.0:
-                fn = forces.impact_normal_force(pen_down, -vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1)
+                fn = forces.impact_normal_force(
+                    pen_down, -vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
+                )
             elif pen_up > 0.0:
-                fn = -forces.impact_normal_force(pen_up, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1)
+                fn = -forces.impact_normal_force(
+                    pen_up, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
+                )
             else:
                 continue
-            ft = self._friction((vr[0], vr[1], 0.0), abs(fn), law.mu_static, law.mu_dynamic, self.roller_stop)
+            ft = self._friction(
+                (vr[0], vr[1], 0.0), abs(fn), law.mu_static, law.mu_dynamic, self.roller_stop
+            )
             f = mul(base.R, (ft[0], ft[1], fn))
             acc_o.add(f, pc, outer1.c)
             acc_b.add((-f[0], -f[1], -f[2]), pc, base.c)
 
-    def _rollers_on_platform(self, plat: BodyState, outer4: BodyState, acc_p: Accumulator, acc_o: Accumulator) -> None:
+    def _rollers_on_platform(
+        self, plat: BodyState, outer4: BodyState, acc_p: Accumulator, acc_o: Accumulator
+    ) -> None:
         law, rr = self.roller_platform_law, self.roller_radius
         for r_local in self.roller4_local:
             pc, vc = outer4.point(r_local)
@@ -634,13 +747,19 @@ class LiftModel:
                 continue
             vp = self._point_velocity(plat, rel_p)
             vr = mul_t(plat.R, (vc[0] - vp[0], vc[1] - vp[1], vc[2] - vp[2]))
-            fn = forces.impact_normal_force(pen, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller4)
-            ft = self._friction((vr[0], vr[1], 0.0), fn, law.mu_static, law.mu_dynamic, self.roller_stop)
+            fn = forces.impact_normal_force(
+                pen, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller4
+            )
+            ft = self._friction(
+                (vr[0], vr[1], 0.0), fn, law.mu_static, law.mu_dynamic, self.roller_stop
+            )
             f = mul(plat.R, (ft[0], ft[1], -fn))  # pushes the roller down, the platform up
             acc_o.add(f, pc, outer4.c)
             acc_p.add((-f[0], -f[1], -f[2]), pc, plat.c)
 
-    def _stowed_stop(self, base: BodyState, plat: BodyState, acc_b: Accumulator, acc_p: Accumulator) -> None:
+    def _stowed_stop(
+        self, base: BodyState, plat: BodyState, acc_b: Accumulator, acc_p: Accumulator
+    ) -> None:
         pp, vp = plat.point(self.platform_pin_local)
         rel_b = (pp[0] - base.c[0], pp[1] - base.c[1], pp[2] - base.c[2])
         q = mul_t(base.R, rel_b)
@@ -667,7 +786,9 @@ class LiftModel:
         c, q = self.p.getBasePositionAndOrientation(self.scissor_id)
         out["inner_scissor_frame_1"] = (c, q)
         names = list(self.link_index)
-        states = self.p.getLinkStates(self.scissor_id, list(range(len(names))), computeForwardKinematics=1)
+        states = self.p.getLinkStates(
+            self.scissor_id, list(range(len(names))), computeForwardKinematics=1
+        )
         for name, s in zip(names, states, strict=True):
             out[name] = (s[0], s[1])
         return out
@@ -678,7 +799,9 @@ class LiftModel:
         states = self.part_states()
         names = [n for n in parts if include_loads or not n.startswith("load_")]
         m = sum(parts[n]["mass_kg"] for n in names)
-        return tuple(sum(parts[n]["mass_kg"] * states[n][0][i] for n in names) / m for i in range(3))  # type: ignore[return-value]
+        return tuple(
+            sum(parts[n]["mass_kg"] * states[n][0][i] for n in names) / m for i in range(3)
+        )  # type: ignore[return-value]
 
     def platform_state(self) -> BodyState:
         return self._link_states()[2]
@@ -707,7 +830,9 @@ class LiftModel:
                 _, q = self.p.getBasePositionAndOrientation(body)
                 v, w = self.p.getBaseVelocity(body)
             else:
-                s = self.p.getLinkState(body, link, computeLinkVelocity=1, computeForwardKinematics=1)
+                s = self.p.getLinkState(
+                    body, link, computeLinkVelocity=1, computeForwardKinematics=1
+                )
                 q, v, w = s[1], s[6], s[7]
             R = quat_matrix(q)
             wl = mul_t(R, w)
@@ -725,7 +850,8 @@ class LiftModel:
         states = self.part_states()
         g = self.gravity
         total = -sum(
-            parts[n]["mass_kg"] * (g[0] * c[0] + g[1] * c[1] + g[2] * c[2]) for n, (c, _q) in states.items()
+            parts[n]["mass_kg"] * (g[0] * c[0] + g[1] * c[1] + g[2] * c[2])
+            for n, (c, _q) in states.items()
         )
         base = self._base_state(self.base_id)
         inner1 = self._base_state(self.scissor_id)

@@ -1,4 +1,4 @@
-"""The lift's parameters: thesis Tables 1, 2 and 5 plus the estimated geometry, validated in one place.
+"""The lift's parameters: thesis Tables 1, 2, 5 and the estimated geometry, validated in one place.
 
 `LiftParams` is immutable and JSON-able. Any value can be overridden by a dotted path
 (`{"geometry.track_m": 0.7, "stiffness_ratio": 2}`); the result is validated again and hashed, so
@@ -53,7 +53,9 @@ def _load_parts() -> dict[str, dict[str, Any]]:
             "cm_m": [float(row["x_mm"]) / 1e3, float(row["y_mm"]) / 1e3, float(row["z_mm"]) / 1e3],
             "mass_kg": float(row["mass_kg"]),
             # Table 1 gives kg mm^2 about the CM (global axes; actuator: local Y along its axis)
-            "inertia_kg_m2": [float(row[k]) * 1e-6 for k in ("Ixx_kg_mm2", "Iyy_kg_mm2", "Izz_kg_mm2")],
+            "inertia_kg_m2": [
+                float(row[k]) * 1e-6 for k in ("Ixx_kg_mm2", "Iyy_kg_mm2", "Izz_kg_mm2")
+            ],
         }
     return parts
 
@@ -106,7 +108,7 @@ class ContactLaw:
 
 
 class LiftParams:
-    """Validated, immutable parameter set. Build with `LiftParams.default()` and `with_overrides`."""
+    """Validated, immutable parameter set: `LiftParams.default().with_overrides({...})`."""
 
     def __init__(self, data: dict[str, Any]):
         self._data = copy.deepcopy(data)
@@ -143,8 +145,13 @@ class LiftParams:
             if any(not isinstance(v, int | float) or v != v for v in values):
                 raise ParamError(f"geometry.{key}", value, "finite numbers")
         g = d["geometry"]
-        if g["arm_pin_length_m"] <= g["level_height_stowed_m"] + (PLATFORM_HEIGHT_M.high - 0.99) / 4:
-            raise ParamError("geometry.arm_pin_length_m", g["arm_pin_length_m"], "long enough for 5.8 m")
+        if (
+            g["arm_pin_length_m"]
+            <= g["level_height_stowed_m"] + (PLATFORM_HEIGHT_M.high - 0.99) / 4
+        ):
+            raise ParamError(
+                "geometry.arm_pin_length_m", g["arm_pin_length_m"], "long enough for 5.8 m"
+            )
 
     # --- access -------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
@@ -210,7 +217,9 @@ class LiftParams:
         Stiffness ratio scales the Z stiffness and Z damping (thesis 3.8, eq. 27)."""
         b = self._data["bushing"]
         deg = 180.0 / 3.141592653589793
-        k = [b["k_trans_N_per_m"][a] for a in "xyz"] + [b["k_rot_N_m_per_deg"][a] * deg for a in "xyz"]
+        k = [b["k_trans_N_per_m"][a] for a in "xyz"] + [
+            b["k_rot_N_m_per_deg"][a] * deg for a in "xyz"
+        ]
         c = [b["c_trans_N_s_per_m"][a] for a in "xyz"] + [
             b["c_rot_N_m_s_per_deg"][a] * deg for a in "xyz"
         ]

@@ -51,7 +51,9 @@ class Profile:
     closest one wins, so rolling over an edge is continuous.
     """
 
-    def __init__(self, points: list[tuple[float, float]], y_range: tuple[float, float] | None = None):
+    def __init__(
+        self, points: list[tuple[float, float]], y_range: tuple[float, float] | None = None
+    ):
         self.points = points
         self.segments = list(zip(points[:-1], points[1:], strict=False))
         self.y_range = y_range
@@ -121,7 +123,13 @@ def curb(x_face: float, height: float) -> Profile:
 def pothole(x_lead: float, size: float, depth: float, y_centre: float) -> Profile:
     """A square pothole `size` x `size`, `depth` deep, leading edge at x = x_lead, centred on y."""
     return Profile(
-        [(-1e3, 0.0), (x_lead, 0.0), (x_lead, -depth), (x_lead + size, -depth),
-         (x_lead + size, 0.0), (1e3, 0.0)],
+        [
+            (-1e3, 0.0),
+            (x_lead, 0.0),
+            (x_lead, -depth),
+            (x_lead + size, -depth),
+            (x_lead + size, 0.0),
+            (1e3, 0.0),
+        ],
         y_range=(y_centre - size / 2, y_centre + size / 2),
     )

@@ -40,9 +40,12 @@ class ResponseResult:
 
     def to_dict(self, with_timeseries: bool = True) -> dict[str, Any]:
         out: dict[str, Any] = {
-            "test": self.test, "success": self.success, "message": self.message,
-            "metrics": self.metrics, "provenance": self.provenance,
-        }  # fmt: skip
+            "test": self.test,
+            "success": self.success,
+            "message": self.message,
+            "metrics": self.metrics,
+            "provenance": self.provenance,
+        }
         if with_timeseries:
             cols = list(self.timeseries)
             data = np.column_stack([self.timeseries[c] for c in cols]) if cols else np.zeros((0, 0))
@@ -59,19 +62,27 @@ def ppd_points(params: LiftParams, clearance_m: float) -> list[tuple[float, floa
     xs = np.arange(-half, half + 1e-9, 0.05) + g["wheel_centre_x_m"]
     y = g["track_m"] / 2 - 0.02
     return [
-        (float(x) - base_cm[0], s * y - base_cm[1], clearance_m - base_cm[2]) for x in xs for s in (1, -1)
+        (float(x) - base_cm[0], s * y - base_cm[1], clearance_m - base_cm[2])
+        for x in xs
+        for s in (1, -1)
     ]
 
 
 def build_test(
-    test: str, params: LiftParams, speed: float, time_step_s: float, ppd_clearance_m: float = PPD_HEIGHT_M
+    test: str,
+    params: LiftParams,
+    speed: float,
+    time_step_s: float,
+    ppd_clearance_m: float = PPD_HEIGHT_M,
 ) -> LiftModel:
     g = params.geometry
     front_x = g["wheel_centre_x_m"] + g["wheelbase_m"] / 2
     if test == "curb":
         road = terrain.curb(front_x + g["wheel_radius_m"] + APPROACH_GAP_M, CURB_HEIGHT_M)
     else:  # right front wheel (y < 0) drops in
-        road = terrain.pothole(front_x + APPROACH_GAP_M, POTHOLE_SIZE_M, POTHOLE_DEPTH_M, -g["track_m"] / 2)
+        road = terrain.pothole(
+            front_x + APPROACH_GAP_M, POTHOLE_SIZE_M, POTHOLE_DEPTH_M, -g["track_m"] / 2
+        )
     model = settled_lift(params, 5.8, time_step_s, road)
     if test == "pothole":
         model.ppd_points_local = ppd_points(params, ppd_clearance_m)
@@ -98,7 +109,9 @@ def run_response(
         if not math.isfinite(model.platform_height()) or model.platform_height() < 0.5:
             break
     series = model.record.arrays()
-    prov = provenance(params, time_step_s, test=test, speed_m_per_s=speed_m_per_s, duration_s=duration_s)
+    prov = provenance(
+        params, time_step_s, test=test, speed_m_per_s=speed_m_per_s, duration_s=duration_s
+    )
     model.close()
     return analyse_response(test, series, np.array(model.gravity), prov)
 
@@ -116,7 +129,9 @@ def analyse_response(
     step = max(1, int(round(1.0 / (SAMPLE_RATE_HZ * (t[1] - t[0])))))
     t_out, f_out = t[::step], f[::step]
     fs = 1.0 / (t_out[1] - t_out[0])
-    wheels = np.column_stack([series[c] for c in ("wheel_fl_N", "wheel_fr_N", "wheel_rl_N", "wheel_rr_N")])
+    wheels = np.column_stack(
+        [series[c] for c in ("wheel_fl_N", "wheel_fr_N", "wheel_rl_N", "wheel_rr_N")]
+    )
     contact = np.where(np.abs(f_out[:, 0]) > 0.05)[0]
     i0 = int(contact[0]) if len(contact) else 0
     after = slice(i0, None)
@@ -145,9 +160,11 @@ def analyse_response(
         "impact_time_s": float(t_out[i0]),
     }
     ts = {
-        "t_s": t_out, "accel_x_m_per_s2": f_out[:, 0], "accel_y_m_per_s2": f_out[:, 1],
+        "t_s": t_out,
+        "accel_x_m_per_s2": f_out[:, 0],
+        "accel_y_m_per_s2": f_out[:, 1],
         "accel_z_m_per_s2": f_out[:, 2],
-    }  # fmt: skip
+    }
     return ResponseResult(test, True, "ok", metrics, ts, prov)
 
 
@@ -155,11 +172,14 @@ def run_response_job(spec: dict[str, Any]) -> dict[str, Any]:
     """Job-contract wrapper (sim.jobs): spec = {"test", "stiffness_ratio", "options"}."""
     options = dict(spec.get("options") or {})
     ratio = STIFFNESS_RATIO.check("stiffness_ratio", float(spec.get("stiffness_ratio", 1.0)))
-    params = LiftParams.default().with_overrides({"stiffness_ratio": ratio, **options.pop("overrides", {})})
+    params = LiftParams.default().with_overrides(
+        {"stiffness_ratio": ratio, **options.pop("overrides", {})}
+    )
     result = run_response(
-        spec.get("test", "curb"), params,
+        spec.get("test", "curb"),
+        params,
         speed_m_per_s=float(options.get("speed_m_per_s", 0.29)),
         time_step_s=float(options.get("time_step_s", 1e-3)),
         duration_s=float(options.get("duration_s", 8.0)),
-    )  # fmt: skip
+    )
     return result.to_dict()

@@ -38,8 +38,11 @@ def test_symmetric_curb_impact_has_no_lateral_response(curb):
     assert curb.metrics["lateral_to_longitudinal_peak_ratio"] < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason="open: log decrement 0.78 vs 0.20-0.40; wheel-road friction "
-                   "with ADAMS's 0.1 m/s stiction ramp damps the pitch (docs/model.md)")
+@pytest.mark.xfail(
+    strict=True,
+    reason="open: log decrement 0.78 vs 0.20-0.40; wheel-road friction "
+    "with ADAMS's 0.1 m/s stiction ramp damps the pitch (docs/model.md)",
+)
 def test_curb_log_decrement_between_020_and_040(curb):
     assert 0.20 <= curb.metrics["log_decrement"] <= 0.40
 
@@ -79,7 +82,9 @@ def test_energy_is_conserved_with_dampers_and_friction_off():
     0.5% of what the pulse put in (at dt = 0.5 ms; 1 ms gives bounded 0.8% fluctuations)."""
     dt = 5e-4
     model = settled_lift(_conservative_params(), 5.8, dt)
-    model.external_loads.append(ExternalLoad((0, 0, 1.0), lambda t: (0.0, 300.0 if t < 0.2 else 0.0, 0.0)))
+    model.external_loads.append(
+        ExternalLoad((0, 0, 1.0), lambda t: (0.0, 300.0 if t < 0.2 else 0.0, 0.0))
+    )
     for _ in range(int(0.3 / dt)):
         model.step()
     e0 = model.kinetic_energy() + model.potential_energy()
@@ -101,8 +106,12 @@ def test_same_inputs_give_bit_identical_outputs_in_two_processes():
         "print(hashlib.sha256(np.column_stack(list(r.timeseries.values())).tobytes()).hexdigest(),"
         "json.dumps(r.metrics,sort_keys=True))"
     )
-    outs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-            for _ in range(2)]
+    outs = [
+        subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        ).stdout
+        for _ in range(2)
+    ]
     assert outs[0] == outs[1] and len(outs[0]) > 64
 
 

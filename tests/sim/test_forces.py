@@ -38,7 +38,9 @@ def test_impact_backward_euler_damping_limits():
     small = forces.impact_normal_force(1e-3, 0.01, k, e, c, d, dt_over_mass=1e-9)
     assert small == pytest.approx(plain, rel=1e-3)
     dtm = 1e-3 / 10.0  # c dt / m = 10
-    assert forces.impact_normal_force(1e-3, 0.01, k, e, c, d, dtm) == pytest.approx(k * 1e-3 + c / 11 * 0.01)
+    assert forces.impact_normal_force(1e-3, 0.01, k, e, c, d, dtm) == pytest.approx(
+        k * 1e-3 + c / 11 * 0.01
+    )
 
 
 def test_friction_coefficient_transitions():
@@ -56,14 +58,18 @@ def test_friction_force_opposes_slip_and_is_capped():
     mu = forces.friction_coefficient(speed, 0.04, 0.03, 0.1, 1.0)
     assert math.hypot(fx, fy) == pytest.approx(mu * 1000.0)
     assert fx / fy == pytest.approx(0.3 / 0.4) and fx < 0
-    capped = forces.friction_force_2d(1e-4, 0.0, 1000.0, 1.0, 1.0, 1e-3, 1e-2, stop_force_per_speed=1e4)
+    capped = forces.friction_force_2d(
+        1e-4, 0.0, 1000.0, 1.0, 1.0, 1e-3, 1e-2, stop_force_per_speed=1e4
+    )
     assert capped[0] == pytest.approx(-1.0)
 
 
 def test_bushing_eq14_diagonal():
     k = [4e6, 4e5, 1.18e6, 1, 2, 3]
     c = [1e5, 2e4, 8e3, 0.1, 0.2, 0.3]
-    f = forces.bushing_force((1e-3, 0, -2e-3, 0.1, 0, 0), (0, 0.01, 0, 0, 1, 0), k, c, (0, 0, 5, 0, 0, 0))
+    f = forces.bushing_force(
+        (1e-3, 0, -2e-3, 0.1, 0, 0), (0, 0.01, 0, 0, 1, 0), k, c, (0, 0, 5, 0, 0, 0)
+    )
     assert f == pytest.approx([-4e3, -200.0, 2.36e3 + 5, -0.1, -0.2, 0.0])
 
 

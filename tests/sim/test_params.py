@@ -46,4 +46,6 @@ def test_hash_changes_with_any_value_and_not_otherwise():
 def test_unloaded_drops_only_the_two_loads():
     p = LiftParams.default().with_overrides({"loads_on": False})
     assert sum(x["mass_kg"] for x in p.parts.values()) == pytest.approx(1170.0, abs=0.1)
-    assert sum(x["mass_kg"] for x in LiftParams.default().parts.values()) == pytest.approx(1419.0, abs=0.1)
+    assert sum(x["mass_kg"] for x in LiftParams.default().parts.values()) == pytest.approx(
+        1419.0, abs=0.1
+    )

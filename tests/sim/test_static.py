@@ -39,7 +39,9 @@ def test_fully_loaded_wheel_deflection_is_thesis_2p5mm(loaded_full):
 
 def test_si_reading_of_table5_sinks_the_wheels_far_too_deep():
     """The SI reading of k (N/m^1.5) gives ~18 mm: why the model reads Table 5 in MMKS."""
-    model = settled_lift(LiftParams.default().with_overrides({"contact_stiffness_units": "si"}), 5.8)
+    model = settled_lift(
+        LiftParams.default().with_overrides({"contact_stiffness_units": "si"}), 5.8
+    )
     mean = sum(wheel_penetrations(model)) / 4
     model.close()
     assert mean > 10e-3
