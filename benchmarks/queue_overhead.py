@@ -2,6 +2,7 @@
 worker processes over one on a sweep.
 
     .venv/bin/python benchmarks/queue_overhead.py                    # real threshold sims
+    .venv/bin/python benchmarks/queue_overhead.py --kind response    # real curb responses
     .venv/bin/python benchmarks/queue_overhead.py --kind cpu         # CPU-bound stand-in job
     .venv/bin/python benchmarks/queue_overhead.py --postgres URL     # default: local server
 
@@ -79,16 +80,20 @@ def drain_time(url: str, processes: int, kind: str, n_jobs: int, job_s: float) -
     workers = start_workers(url, processes, config, runner=runner)
     time.sleep(3.0)  # let the processes start and import their modules before the clock runs
     ratios = [round(0.5 + 0.25 * i, 3) for i in range(n_jobs)]
-    options = {"job_s": job_s} if kind == "cpu" else {"resolution": "coarse"}
-    start = time.perf_counter()
-    sweep_id = submit(sessions, "threshold", "tilt", ratios, options)
+    if kind == "response":
+        start = time.perf_counter()
+        sweep_id = submit(sessions, "response", "curb", ratios, {"duration_s": 2.0})
+    else:
+        options = {"job_s": job_s} if kind == "cpu" else {"resolution": "coarse"}
+        start = time.perf_counter()
+        sweep_id = submit(sessions, "threshold", "tilt", ratios, options)
     try:
         while True:
             with transaction(sessions) as s:
                 p = sweeps.progress(s, [sweep_id])[sweep_id]
             if p.done + p.failed == p.total:
                 break
-            time.sleep(0.02)
+            time.sleep(0.1)
         elapsed = time.perf_counter() - start
     finally:
         stop_workers(workers, timeout_s=30)
@@ -116,7 +121,7 @@ def drop_pg_database(admin_url: str, url: str) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--kind", choices=["threshold", "cpu"], default="threshold")
+    parser.add_argument("--kind", choices=["threshold", "response", "cpu"], default="threshold")
     parser.add_argument("--jobs", type=int, default=300, help="jobs for the overhead run")
     parser.add_argument("--sweep-points", type=int, default=8, help="points in the speed-up sweep")
     parser.add_argument("--job-s", type=float, default=1.0, help="CPU seconds per cpu job")

@@ -32,6 +32,8 @@ def run_worker(
 ) -> int:
     """Run one worker in this process until a signal (or `max_jobs`); returns jobs handled."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    if runner is default_runner:
+        import sim.jobs  # noqa: F401 - import the physics before the first claim, not during it
     engine = make_engine(database_url)
     worker = Worker(make_sessionmaker(engine), config, runner)
     signals = {"count": 0}

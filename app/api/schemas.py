@@ -22,6 +22,7 @@ Scenario = Literal["tilt", "lateral", "curb", "pothole", "fall-arrest"]
 ResponseTest = Literal["curb", "pothole"]
 Status = Literal["queued", "running", "done", "failed", "cancelled"]
 DROP_HEIGHT_M = limits.Range(*limits.DROP_HEIGHT_M, "m")
+RESPONSE_DURATION_S = limits.Range(0.5, 30.0, "s")  # not in sim.limits; a service-side bound
 MAX_FORCE_CSV_CHARS = 256_000
 StiffnessRatio = Annotated[
     float, Field(ge=limits.STIFFNESS_RATIO.low, le=limits.STIFFNESS_RATIO.high)
@@ -43,6 +44,7 @@ FIELD_RANGES: dict[str, limits.Range] = {
     "speed_m_per_s": limits.SPEED_M_PER_S,
     "time_step_s": limits.TIME_STEP_S,
     "drop_height_m": DROP_HEIGHT_M,
+    "duration_s": RESPONSE_DURATION_S,
 }
 COUNT_RANGES: dict[str, limits.Range] = {
     "stiffness_ratios": limits.RATIOS_PER_SWEEP,
@@ -67,6 +69,7 @@ class SweepOptions(BaseModel):
     )
     speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
     drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")
+    duration_s: float | None = _bounded(RESPONSE_DURATION_S, "simulated time of a response run")
     force_csv: str | None = Field(
         default=None,
         max_length=MAX_FORCE_CSV_CHARS,
@@ -111,6 +114,8 @@ class SweepIn(BaseModel):
         for name in ("drop_height_m", "force_csv"):
             if getattr(self.options, name) is not None and not is_fall_arrest:
                 raise ValueError(f"options.{name} applies only to scenario fall-arrest")
+        if self.options.duration_s is not None and self.kind != "response":
+            raise ValueError("options.duration_s applies only to kind=response")
         return self
 
     @property

@@ -7,6 +7,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
@@ -34,10 +35,9 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(900)
-@pytest.mark.skipif(physics_ready() is not None, reason=str(physics_ready()))
-def test_serve_runs_real_simulations_and_returns_them(tmp_path: Path):
+@pytest.fixture
+def served(tmp_path: Path) -> Iterator[str]:
+    """`serve` with 2 local workers on a temporary SQLite file; yields the base URL."""
     port, url = free_port(), f"sqlite:///{tmp_path / 'scissorlift.db'}"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     env.pop("SCISSORLIFT_API_TOKEN", None)
@@ -49,36 +49,69 @@ def test_serve_runs_real_simulations_and_returns_them(tmp_path: Path):
     base = f"http://127.0.0.1:{port}"
     try:
         assert serve.stdout is not None
-        assert f"http://127.0.0.1:{port}/" in serve.stdout.readline()
+        assert f"{base}/" in serve.stdout.readline()
         with httpx.Client(base_url=base, timeout=30) as client:
             for _ in range(100):
                 try:
-                    if client.get("/api/health").status_code == 200:
+                    if client.get("/api/health").json()["live_workers"] == 2:
                         break
                 except httpx.TransportError:
-                    time.sleep(0.2)
-            body = {"scenario": "tilt", "stiffness_ratios": [0.5, 2.0],
-                    "options": {"resolution": "coarse"}}  # fmt: skip
-            created = client.post("/api/sweeps", json=body)
-            assert created.status_code == 201, created.text
-            sweep_id = created.json()["id"]
-            deadline = time.monotonic() + 800
-            while (sweep := client.get(f"/api/sweeps/{sweep_id}").json())["status"] not in (
-                "done", "failed", "cancelled",
-            ) and time.monotonic() < deadline:  # fmt: skip
-                time.sleep(1)
-            assert sweep["status"] == "done", client.get(f"/api/sweeps/{sweep_id}/points").text
-            results = client.get(f"/api/sweeps/{sweep_id}/results").json()
-            assert client.get("/api/health").json()["live_workers"] == 2
-        assert [r["stiffness_ratio"] for r in results] == [0.5, 2.0]
-        for r in results:
-            assert r["success"] and r["threshold"] is not None and r["threshold"] > 0
-            assert r["unit"] and r["simulations"] >= 1 and r["provenance"]
-        app = typer.Typer()
-        register(app)
-        shown = CliRunner().invoke(app, ["sweep", "results", str(sweep_id), "--server", base,
-                                         "--csv"])  # fmt: skip
-        assert shown.exit_code == 0 and len(shown.output.splitlines()) == 3
+                    pass
+                time.sleep(0.2)
+        yield base
     finally:
         serve.terminate()
         serve.wait(60)
+
+
+def run_sweep(base: str, body: dict, timeout_s: float) -> tuple[int, list[dict]]:
+    with httpx.Client(base_url=base, timeout=30) as client:
+        created = client.post("/api/sweeps", json=body)
+        assert created.status_code == 201, created.text
+        sweep_id = created.json()["id"]
+        deadline = time.monotonic() + timeout_s
+        while (sweep := client.get(f"/api/sweeps/{sweep_id}").json())["status"] not in (
+            "done", "failed", "cancelled",
+        ) and time.monotonic() < deadline:  # fmt: skip
+            time.sleep(0.5)
+        assert sweep["status"] == "done", client.get(f"/api/sweeps/{sweep_id}/points").text
+        return sweep_id, client.get(f"/api/sweeps/{sweep_id}/results").json()
+
+
+def cli_results(base: str, sweep_id: int) -> list[str]:
+    app = typer.Typer()
+    register(app)
+    shown = CliRunner().invoke(app, ["sweep", "results", str(sweep_id), "--server", base, "--csv"])
+    assert shown.exit_code == 0, shown.output
+    return shown.output.splitlines()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+@pytest.mark.skipif(physics_ready() is not None, reason=str(physics_ready()))
+def test_serve_runs_real_threshold_simulations(served: str):
+    body = {"scenario": "tilt", "stiffness_ratios": [0.5, 2.0], "options": {"resolution": "coarse"}}
+    sweep_id, results = run_sweep(served, body, timeout_s=800)
+    assert [r["stiffness_ratio"] for r in results] == [0.5, 2.0]
+    for r in results:
+        assert r["success"] and r["threshold"] is not None and r["threshold"] > 0
+        assert r["unit"] and r["simulations"] >= 1 and r["provenance"]
+        assert r["iso16368_rigid"] is not None
+    assert len(cli_results(served, sweep_id)) == 3
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_serve_runs_real_response_simulations_with_time_series(served: str):
+    body = {"kind": "response", "test": "curb", "stiffness_ratios": [0.5, 2.0],
+            "options": {"duration_s": 2.0}}  # fmt: skip
+    sweep_id, results = run_sweep(served, body, timeout_s=240)
+    assert [r["stiffness_ratio"] for r in results] == [0.5, 2.0]
+    frequencies = [r["metrics"]["pitch_frequency_hz"] for r in results]
+    assert all(r["success"] and r["has_timeseries"] for r in results)
+    assert frequencies[1] > frequencies[0]  # stiffer bushings: higher pitch frequency
+    assert results[0]["provenance"]["params"]
+    with httpx.Client(base_url=served) as client:
+        series = client.get(f"/api/results/{results[0]['result_id']}/timeseries").json()
+    assert series["columns"][0] == "t_s" and len(series["data"]) > 100
+    assert len(cli_results(served, sweep_id)) == 3
