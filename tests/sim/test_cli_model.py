@@ -1,4 +1,4 @@
-"""The interface later checks call: `scissorlift cg ... --json` and `scissorlift response ... --json`."""
+"""The CLI interface later checks call: `scissorlift cg|response ... --json`."""
 
 import csv
 import json
