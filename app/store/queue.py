@@ -130,6 +130,8 @@ def finish(session: Session, job: ClaimedJob, outcome: dict[str, Any]) -> int:
     _fence(session, job)
     outcome = json_safe(outcome)
     timeseries = outcome.pop("timeseries", None)
+    outcome["job"] = {"input_hash": job.input_hash, "worker_id": job.worker_id,
+                      "attempt": job.attempt}  # fmt: skip
     values = {
         "input_hash": job.input_hash,
         "kind": job.kind,
