@@ -231,3 +231,14 @@ def test_transaction_rolls_back_and_raises_store_error(store: Store):
         s.execute(text("INSERT INTO workers (id) VALUES (NULL)"))  # violates NOT NULL
     with transaction(store.sessions) as s:
         assert s.scalar(select(Job.status)) == "queued"
+
+
+def test_deleting_a_sweep_while_its_job_runs_discards_the_late_result(store: Store):
+    sweep_id = submit(store, [1.0])
+    job = claim(store)
+    assert job is not None
+    with transaction(store.sessions, write=True) as s:
+        sweeps.delete_sweep(s, sweep_id)
+    with pytest.raises(LostClaim):
+        finish(store, job)
+    assert (count(store, Job), count(store, Result)) == (0, 0)
