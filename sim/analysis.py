@@ -72,7 +72,7 @@ class Decrement:
 def log_decrement(x: np.ndarray, fs: float, frequency_hz: float, cycles: int = 3) -> Decrement:
     """Thesis eq. (section 4.1): delta = (1/n) ln(x_1/x_(n+1)) from successive positive peaks of
     the signal band-passed around `frequency_hz`, starting at the largest peak."""
-    y = bandpass(x, fs, (0.6 * frequency_hz, 1.6 * frequency_hz))
+    y = bandpass(x, fs, (0.4 * frequency_hz, 2.5 * frequency_hz))
     distance = max(1, int(0.7 * fs / frequency_hz))
     peaks, _ = signal.find_peaks(y, distance=distance)
     if len(peaks) < 2:
@@ -89,7 +89,7 @@ def log_decrement(x: np.ndarray, fs: float, frequency_hz: float, cycles: int = 3
 def damped_sine_fit(t: np.ndarray, x: np.ndarray, frequency_hz: float) -> dict[str, float]:
     """Fit A exp(-zeta w t) sin(w_d t + phi) to x (band-passed); return frequency, zeta, delta."""
     fs = 1.0 / float(np.median(np.diff(t)))
-    y = bandpass(x, fs, (0.6 * frequency_hz, 1.6 * frequency_hz))
+    y = bandpass(x, fs, (0.4 * frequency_hz, 2.5 * frequency_hz))
     t0 = t - t[0]
     a0 = float(np.max(np.abs(y)))
 

@@ -40,7 +40,7 @@ def test_symmetric_curb_impact_has_no_lateral_response(curb):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="open: log decrement 0.78 vs 0.20-0.40; wheel-road friction "
+    reason="open: log decrement 0.84 vs 0.20-0.40; wheel-road friction "
     "with ADAMS's 0.1 m/s stiction ramp damps the pitch (docs/model.md)",
 )
 def test_curb_log_decrement_between_020_and_040(curb):

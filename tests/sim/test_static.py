@@ -96,3 +96,21 @@ def test_reaches_requested_height_under_any_stiffness_ratio():
         model = settled_lift(LiftParams.default().with_overrides({"stiffness_ratio": ratio}), 5.8)
         assert model.platform_height() == pytest.approx(5.8, abs=2e-4)
         model.close()
+
+
+def test_fig7_ramp_raise_reaches_the_same_equilibrium_as_direct_assembly():
+    """Raising from 2.155 m to 3.052 m by the piston ramp lands within 3 mm of assembling at
+    3.052 m and settling (the ramp moves the ideal stack; elastic sag is not re-adjusted)."""
+    from sim.assembly import raise_lift, settle
+
+    params = LiftParams.default().with_overrides({"loads_on": False})
+    model = settled_lift(params, 2.155)
+    raise_lift(model, 3.052, duration_s=4.0)
+    settle(model, 1.0)
+    raised = model.centre_of_gravity()
+    height = model.platform_height()
+    model.close()
+    direct = settled_lift(params, 3.052)
+    assert height == pytest.approx(3.052, abs=3e-3)
+    assert raised[2] == pytest.approx(direct.centre_of_gravity()[2], abs=3e-3)
+    direct.close()
