@@ -93,13 +93,21 @@ def drain_time(url: str, processes: int, kind: str, n_jobs: int, job_s: float) -
                 p = sweeps.progress(s, [sweep_id])[sweep_id]
             if p.done + p.failed == p.total:
                 break
+            if not any(w.is_alive() for w in workers):
+                sys.exit("the worker processes died; see their output above")
             time.sleep(0.1)
         elapsed = time.perf_counter() - start
+        with transaction(sessions) as s:
+            unsuccessful = [r.message for _j, r, _t in sweeps.sweep_points(s, sweep_id)
+                            if r is None or not r.success]  # fmt: skip
     finally:
         stop_workers(workers, timeout_s=30)
         engine.dispose()
-    if p.failed:
-        sys.exit(f"{p.failed} of {p.total} jobs failed (is sim.jobs.run_job('{kind}') ready?)")
+    if p.failed or unsuccessful:
+        sys.exit(
+            f"{p.failed} of {p.total} jobs failed, {len(unsuccessful)} without a result "
+            f"({unsuccessful[:1]}): is sim.jobs.run_job('{kind}') ready?"
+        )
     return elapsed
 
 

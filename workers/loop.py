@@ -38,7 +38,6 @@ class WorkerConfig:
     heartbeat_interval_s: float = 2.0
     stale_after_s: float = 30.0
     poll_interval_s: float = 0.5
-    max_attempts: int = 3
 
     @classmethod
     def from_settings(cls, settings: Settings) -> WorkerConfig:
@@ -46,7 +45,6 @@ class WorkerConfig:
             heartbeat_interval_s=settings.heartbeat_interval_s,
             stale_after_s=settings.stale_after_s,
             poll_interval_s=settings.poll_interval_s,
-            max_attempts=settings.max_attempts,
         )
 
 
@@ -79,7 +77,6 @@ class Worker:
         self.sessions = sessions
         self.config = config
         self.runner = runner
-        self.policy = queue.RetryPolicy(config.max_attempts)
         self.worker_id = worker_id or f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
         self.stop = threading.Event()
         self._closed = threading.Event()  # heartbeats go on while a stopping worker finishes
@@ -133,9 +130,7 @@ class Worker:
             error = "".join(traceback.format_exception_only(type(exc), exc)).strip()
             if not permanent:
                 error += "\n" + traceback.format_exc(limit=8)
-            self._store(
-                partial(queue.fail, job=job, error=error, policy=self.policy, permanent=permanent)
-            )
+            self._store(partial(queue.fail, job=job, error=error, permanent=permanent))
         else:
             self._store(partial(queue.finish, job=job, outcome=outcome))
         self.current_job = None

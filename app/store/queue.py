@@ -43,6 +43,7 @@ class ClaimedJob:
     input_hash: str
     attempt: int
     worker_id: str
+    max_attempts: int = RetryPolicy.max_attempts
 
 
 def register_worker(session: Session, worker_id: str, hostname: str, pid: int) -> None:
@@ -110,11 +111,20 @@ def claim(session: Session, worker_id: str) -> ClaimedJob | None:
                 claimed_at=db_now(),
                 heartbeat_at=db_now(),
             )
-            .returning(Job.id, Job.sweep_id, Job.kind, Job.spec, Job.input_hash, Job.attempts)
+            .returning(
+                Job.id,
+                Job.sweep_id,
+                Job.kind,
+                Job.spec,
+                Job.input_hash,
+                Job.attempts,
+                Job.max_attempts,
+            )  # fmt: skip
         ).first()
         if row is None:
             return None
-        job = ClaimedJob(row[0], row[1], row[2], row[3], row[4], row[5], worker_id)
+        job_id, sweep_id, kind, spec, digest, attempt, max_attempts = row
+        job = ClaimedJob(job_id, sweep_id, kind, spec, digest, attempt, worker_id, max_attempts)
         existing = session.scalar(select(Result.id).where(Result.input_hash == job.input_hash))
         if existing is None:
             return job
@@ -165,11 +175,13 @@ def finish(session: Session, job: ClaimedJob, outcome: dict[str, Any]) -> int:
     return result_id
 
 
-def fail(
-    session: Session, job: ClaimedJob, error: str, policy: RetryPolicy, *, permanent: bool
-) -> str:
-    """Record an error: back to the queue while attempts remain, else failed. Returns status."""
+def fail(session: Session, job: ClaimedJob, error: str, *, permanent: bool) -> str:
+    """Record an error: back to the queue while the job's attempts remain, else failed.
+
+    Returns the new status. Bad input (`permanent`) is never retried.
+    """
     _fence(session, job)
+    policy = RetryPolicy(job.max_attempts)
     status = "queued" if policy.retry(job.attempt, permanent=permanent) else "failed"
     session.execute(
         update(Job)

@@ -13,8 +13,6 @@ from app.store.errors import Conflict, LostClaim, NotFound, StoreError
 from app.store.models import Job, Result, Timeseries, Worker
 from tests.app.conftest import Store
 
-POLICY = queue.RetryPolicy(max_attempts=2)
-
 
 def submit(store: Store, ratios, kind="threshold", scenario="tilt", options=None, code="v1"):
     request = sweeps.SweepRequest(kind, scenario, ratios, options or {})
@@ -132,7 +130,7 @@ def test_retry_until_max_attempts_keeps_error(store: Store):
         job = claim(store)
         assert job is not None
         with transaction(store.sessions, write=True) as s:
-            assert queue.fail(s, job, f"boom {job.attempt}", POLICY, permanent=False) == expected
+            assert queue.fail(s, job, f"boom {job.attempt}", permanent=False) == expected
     assert claim(store) is None
     p = progress(store, sweep_id)
     assert (p.failed, p.total) == (1, 1)
@@ -147,7 +145,7 @@ def test_bad_input_fails_at_once(store: Store):
     job = claim(store)
     assert job is not None
     with transaction(store.sessions, write=True) as s:
-        assert queue.fail(s, job, "InputError", POLICY, permanent=True) == "failed"
+        assert queue.fail(s, job, "InputError", permanent=True) == "failed"
 
 
 def test_release_gives_job_back_without_counting_attempt(store: Store):
