@@ -7,14 +7,16 @@ import io
 import json
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Path, Query, Response, status
+from fastapi import APIRouter, File, Path, Query, Response, UploadFile, status
 from sqlalchemy.orm import Session
 
 from app.api.deps import SessionsDep, SettingsDep, TokenDep
 from app.api.schemas import (
+    MAX_FORCE_CSV_CHARS,
     BatchIn,
     BatchOut,
     ErrorOut,
+    ForceHistoryOut,
     HealthOut,
     PointOut,
     ProgressOut,
@@ -22,12 +24,14 @@ from app.api.schemas import (
     SweepIn,
     SweepOut,
     TimeseriesOut,
+    parse_force_csv,
 )
 from app.settings import Settings
 from app.store import migrate, queue, sweeps
 from app.store.db import transaction
 from app.store.models import Sweep
 from app.store.versions import physics_code_version
+from sim.limits import InputError
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     code: {"model": ErrorOut, "description": text}
@@ -207,6 +211,27 @@ def read_timeseries(result_id: RowId, sessions: SessionsDep):
     with transaction(sessions) as session:
         series = sweeps.get_timeseries(session, result_id)
         return TimeseriesOut(result_id=result_id, columns=series.columns, data=series.data)
+
+
+@router.post("/force-histories", response_model=ForceHistoryOut)
+async def upload_force_history(
+    file: Annotated[UploadFile, File(description="CSV time_s,force_N")], _: TokenDep
+) -> ForceHistoryOut:
+    """Check an uploaded fall-arrest force history; use the returned `force_csv` as an option."""
+    raw = await file.read(MAX_FORCE_CSV_CHARS + 1)
+    if len(raw) > MAX_FORCE_CSV_CHARS:
+        raise InputError("file", f"{len(raw)} bytes", f"at most {MAX_FORCE_CSV_CHARS} bytes")
+    try:
+        text = raw.decode("utf-8")
+        rows = parse_force_csv(text)
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise InputError("file", file.filename, f"CSV time_s,force_N ({exc})") from exc
+    return ForceHistoryOut(
+        force_csv=text,
+        samples=len(rows),
+        duration_s=rows[-1][0] - rows[0][0],
+        peak_force_n=max(abs(f) for _t, f in rows),
+    )
 
 
 @router.get("/health", response_model=HealthOut)

@@ -191,6 +191,13 @@ class TimeseriesOut(BaseModel):
     data: list[list[Any]]
 
 
+class ForceHistoryOut(BaseModel):
+    force_csv: str
+    samples: int
+    duration_s: float
+    peak_force_n: float
+
+
 class ErrorOut(BaseModel):
     detail: Any
 

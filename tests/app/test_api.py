@@ -194,3 +194,16 @@ def test_queued_work_survives_an_api_restart(store: Store, tmp_path: Path):
         sweep = second.get(f"/api/sweeps/{sweep_id}").json()
     assert sweep["status"] == "queued" and sweep["progress"]["queued"] == 3
     assert run_queued_jobs(store) == 3
+
+
+def test_force_history_upload_is_checked_and_size_limited(client: TestClient):
+    upload = ("f.csv", b"time_s,force_N\n0,0\n0.2,-6000\n", "text/csv")
+    good = client.post("/api/force-histories", files={"file": upload})
+    assert good.status_code == 200
+    assert good.json()["samples"] == 2 and good.json()["peak_force_n"] == 6000
+    bad = client.post("/api/force-histories", files={"file": ("f.csv", b"0,a\n", "text/csv")})
+    assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "file"
+    big = client.post("/api/force-histories", files={"file": ("f.csv", b"0,0\n" * 70_000)})
+    assert big.status_code == 422 and "at most 256000 bytes" in big.json()["detail"][0]["msg"]
+    huge = client.post("/api/force-histories", files={"file": ("f.csv", b"0,0\n" * 300_000)})
+    assert huge.status_code == 413  # beyond the request body limit: cut off before parsing
