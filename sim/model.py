@@ -130,6 +130,7 @@ class BodyState:
     R: tuple[float, ...]
     v: Vec
     w: Vec
+    q: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0)
 
     def point(self, r_local: Vec) -> tuple[Vec, Vec]:
         """World position and velocity of a body-fixed point given relative to the CM."""
@@ -550,7 +551,7 @@ class LiftModel:
     def _base_state(self, body: int) -> BodyState:
         c, q = self.p.getBasePositionAndOrientation(body)
         v, w = self.p.getBaseVelocity(body)
-        return BodyState(c, quat_matrix(q), v, w)
+        return BodyState(c, quat_matrix(q), v, w, q)
 
     def _link_states(self) -> list[BodyState]:
         states = self.p.getLinkStates(
@@ -559,7 +560,7 @@ class LiftModel:
             computeLinkVelocity=1,
             computeForwardKinematics=1,
         )
-        return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7]) for s in states]
+        return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7], s[1]) for s in states]
 
     # ------------------------------------------------------------------ one step
     def step(self) -> None:
@@ -601,9 +602,10 @@ class LiftModel:
 
         if self.record is not None:
             _, vs = plat.point(self.sensor_local)
-            q = p.getLinkState(self.scissor_id, self.i_platform)[1]
             wf = self.last_wheel_forces
-            self.record.rows.append((self.t, *plat.c, *q, *vs, *wf, base.c[0], base.v[0], *ext))
+            self.record.rows.append(
+                (self.t, *plat.c, *plat.q, *vs, *wf, base.c[0], base.v[0], *ext)
+            )
         p.stepSimulation()
         self.t += self.dt
 
@@ -822,7 +824,6 @@ class LiftModel:
         """Total kinetic energy of all parts, J (for energy checks)."""
         parts = self.params.parts
         total = 0.0
-        c, q = self.p.getBasePositionAndOrientation(self.base_id)
         pairs = [("base", self.base_id, -1), ("inner_scissor_frame_1", self.scissor_id, -1)]
         pairs += [(n, self.scissor_id, i) for n, i in self.link_index.items()]
         for name, body, link in pairs:
@@ -836,9 +837,7 @@ class LiftModel:
                 q, v, w = s[1], s[6], s[7]
             R = quat_matrix(q)
             wl = mul_t(R, w)
-            inertia = parts[name]["inertia_kg_m2"]
-            if name in ("actuator_cylinder", "actuator_boom"):
-                inertia = [inertia[0], inertia[1], inertia[2]]  # inertial frame holds Y on axis
+            inertia = parts[name]["inertia_kg_m2"]  # in the inertial frame PyBullet reports
             m = parts[name]["mass_kg"]
             total += 0.5 * m * (v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
             total += 0.5 * sum(inertia[i] * wl[i] ** 2 for i in range(3))

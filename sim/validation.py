@@ -104,10 +104,13 @@ def run_response(
     model = build_test(test, params, speed_m_per_s, time_step_s)
     model.record = Record()
     steps = int(round(duration_s / time_step_s))
-    for _ in range(steps):
+    check_every = max(1, int(round(0.1 / time_step_s)))
+    for i in range(steps):
         model.step()
-        if not math.isfinite(model.platform_height()) or model.platform_height() < 0.5:
-            break
+        if i % check_every == 0:
+            height = model.platform_height()
+            if not math.isfinite(height) or height < 0.5:  # diverged or collapsed
+                break
     series = model.record.arrays()
     prov = provenance(
         params, time_step_s, test=test, speed_m_per_s=speed_m_per_s, duration_s=duration_s
