@@ -12,6 +12,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from cli.loop import register as register_loop
 from sim.limits import PLATFORM_HEIGHT_M, RESPONSE_TESTS, InputError
 
 app = typer.Typer(
@@ -162,6 +163,8 @@ except ImportError:  # pragma: no cover - during development of the service
     register = None  # type: ignore[assignment]
 if register is not None:
     register(app)
+
+register_loop(app)  # synth, check, diagnose (measured data, issue 6)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -12,6 +12,10 @@ kinds:
   "response":  spec = {"test": "curb"|"pothole", "stiffness_ratio": float, "options": {...}};
                returns {"metrics": {...}, "success", "message", "provenance": {...},
                         "timeseries": {"columns": [...], "data": [[...], ...]}}
+  "diagnose":  spec = {"dataset": {"metadata": {...}, "csv": "..."}, "stiffness_ratio": 1.0}
+               (a sim.loop dataset: its metadata JSON and its CSV text); returns
+               {"success", "message", "verdict", "report": {...}, "figures": [...],
+                "wall_s", "provenance": {...}} (sim.loop.jobs)
 
 A numerical failure is a result with success=False and a message, never an exception; bad input
 raises sim.limits.InputError (field, value, allowed range).
@@ -34,6 +38,10 @@ def run_job(kind: str, spec: dict[str, Any]) -> dict[str, Any]:
         from sim.validation import run_response_job
 
         return run_response_job(spec)
+    if kind == "diagnose":
+        from sim.loop.jobs import run_diagnose_job
+
+        return run_diagnose_job(spec)
     from sim.limits import InputError
 
-    raise InputError("kind", kind, "one of threshold, response")
+    raise InputError("kind", kind, "one of threshold, response, diagnose")

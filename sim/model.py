@@ -21,8 +21,9 @@ import contextlib
 import math
 import os
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 import pybullet
@@ -172,6 +173,28 @@ class ExternalLoad:
     force_world: Callable[[float], Vec]
 
 
+class ModelEffect(Protocol):
+    """An optional extra force element (sim.loop's candidate effects use it).
+
+    `apply` is called once per step after the built-in elements with the states of the chassis
+    and the platform and their force accumulators; it may add forces. `actuator_force` receives
+    the actuator's stretch (m), stretch rate (m/s) and the built-in force (N) and returns the
+    force to apply instead (return `f_nominal` to leave it alone)."""
+
+    def apply(
+        self,
+        model: LiftModel,
+        base: BodyState,
+        plat: BodyState,
+        acc_base: Accumulator,
+        acc_plat: Accumulator,
+    ) -> None: ...
+
+    def actuator_force(
+        self, model: LiftModel, stretch_m: float, rate_m_per_s: float, f_nominal: float
+    ) -> float: ...
+
+
 @dataclass
 class Record:
     """Per-step history kept by the model; `arrays()` turns it into numpy."""
@@ -218,8 +241,10 @@ class LiftModel:
         time_step_s: float = 1e-3,
         road: terrain_mod.Plane | terrain_mod.Profile | None = None,
         solver_iterations: int = 50,
+        effects: Sequence[ModelEffect] = (),
     ):
         self.params = params
+        self.effects = tuple(effects)
         self.dt = check_time_step(time_step_s)
         self.road = road if road is not None else terrain_mod.flat()
         self.kin = Kinematics(params)
@@ -584,10 +609,14 @@ class LiftModel:
             acc_pl.add(f, at, plat.c)
             ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
         self.last_ext_force = ext
+        for effect in self.effects:
+            effect.apply(self, base, plat, acc_base, acc_pl)
 
         s, sdot, *_ = p.getJointState(self.scissor_id, self.boom_joint)
         self.piston += self.piston_rate * self.dt
         f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
+        for effect in self.effects:
+            f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
         p.setJointMotorControl2(self.scissor_id, self.boom_joint, p.TORQUE_CONTROL, force=f_act)
 
         for body, link, acc, cm in (

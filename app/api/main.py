@@ -9,6 +9,7 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from app.api import errors
+from app.api.loop_routes import router as loop_router
 from app.api.routes import router
 from app.api.security import BodySizeLimit
 from app.settings import Settings, get_settings
@@ -49,6 +50,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessions = make_sessionmaker(engine)
     errors.install(app)
     app.include_router(router)
+    app.include_router(loop_router)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     frontend = settings.frontend_dir
     if (frontend / "index.html").is_file():

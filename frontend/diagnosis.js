@@ -1,0 +1,107 @@
+// Diagnosis page: upload a dataset to POST /api/diagnoses, poll GET /api/diagnoses/{id}, and
+// draw the report's figures (Plotly figure JSON built on the server) with the local plotly.js.
+"use strict";
+
+const statusEl = document.getElementById("status");
+
+function text(value) {
+  if (value === null || value === undefined) return "-";
+  if (typeof value === "number") return Number.isInteger(value) ? String(value) : value.toPrecision(4);
+  return String(value);
+}
+
+function row(cells) {
+  const tr = document.createElement("tr");
+  for (const c of cells) {
+    const td = document.createElement("td");
+    td.textContent = c;
+    tr.appendChild(td);
+  }
+  return tr;
+}
+
+function params(obj) {
+  return Object.entries(obj || {}).map(([k, v]) => `${k}=${text(v)}`).join(", ");
+}
+
+function render(out) {
+  const report = out.report;
+  document.getElementById("summary").hidden = false;
+  document.getElementById("verdict").textContent = report.verdict;
+  const errors = document.querySelector("#errors tbody");
+  errors.replaceChildren();
+  const before = report.baseline.error, after = report.after.error;
+  for (const key of Object.keys(before)) {
+    if (typeof before[key] === "number") errors.appendChild(row([key, text(before[key]), text(after[key])]));
+  }
+  const held = report.heldout;
+  for (const key of Object.keys(held.before)) {
+    if (typeof held.before[key] === "number") {
+      errors.appendChild(row([`held-out ${key}`, text(held.before[key]), text(held.after[key])]));
+    }
+  }
+  if (typeof held.after.improvement === "number") {
+    const ci = (held.after.improvement_ci95 || []).map(text).join(" .. ");
+    errors.appendChild(row(["held-out improvement (95% CI)", "", `${text(held.after.improvement)} (${ci})`]));
+  }
+  const selected = document.getElementById("selected");
+  selected.replaceChildren();
+  for (const s of report.selected) {
+    const li = document.createElement("li");
+    const iv = Object.entries(s.intervals || {}).map(([k, v]) => `${k} in [${v.map(text).join(", ")}]`);
+    li.textContent = `${s.effect}: ${params(s.parameters)}; 95%: ${iv.join("; ")}`;
+    selected.appendChild(li);
+  }
+  if (!report.selected.length) selected.appendChild(Object.assign(document.createElement("li"), { textContent: "none" }));
+  const cands = document.querySelector("#candidates tbody");
+  cands.replaceChildren();
+  for (const c of report.candidates) cands.appendChild(row([c.effect, text(c.score), params(c.parameters)]));
+  const figures = document.getElementById("figures");
+  figures.replaceChildren();
+  (out.figures || []).forEach((fig, i) => {
+    const div = document.createElement("div");
+    div.id = `figure-${i}`;
+    div.className = "figure";
+    figures.appendChild(div);
+    if (window.Plotly) window.Plotly.newPlot(div, fig.data, fig.layout, { responsive: true });
+    else div.textContent = "plotly.js did not load (/vendor/plotly.min.js)";
+  });
+}
+
+async function poll(id) {
+  for (;;) {
+    const res = await fetch(`/api/diagnoses/${id}`);
+    const out = await res.json();
+    if (!res.ok) throw new Error(out.detail || res.statusText);
+    if (out.status === "done" && out.report) return out;
+    if (out.status === "done" && out.success === false) throw new Error(out.message);
+    if (out.status === "failed" || out.status === "cancelled") {
+      throw new Error(out.last_error || `diagnosis ${out.status}`);
+    }
+    statusEl.textContent = `diagnosis ${id}: ${out.status} (attempt ${out.attempts})`;
+    await new Promise((r) => setTimeout(r, 2000));
+  }
+}
+
+async function submit(event) {
+  event.preventDefault();
+  const form = new FormData(event.target);
+  statusEl.textContent = "uploading...";
+  try {
+    const res = await fetch("/api/diagnoses", { method: "POST", body: form });
+    const out = await res.json();
+    if (!res.ok) throw new Error(typeof out.detail === "string" ? out.detail : JSON.stringify(out.detail));
+    history.replaceState(null, "", `?id=${out.id}`);
+    render(await poll(out.id));
+    statusEl.textContent = `diagnosis ${out.id}: done`;
+  } catch (err) {
+    statusEl.textContent = `error: ${err.message}`;
+  }
+}
+
+document.getElementById("upload").addEventListener("submit", submit);
+const existing = new URLSearchParams(location.search).get("id");
+if (existing) {
+  poll(existing).then((out) => { render(out); statusEl.textContent = `diagnosis ${existing}: done`; })
+    .catch((err) => { statusEl.textContent = `error: ${err.message}`; });
+}

@@ -1,0 +1,557 @@
+"""Diagnosis of an accelerometer record: recalibrate, screen candidate effects, fit, accept.
+
+1. Simulate the same test with the full model (settled once, sim.loop.simulate); align in time
+   (trigger offset searched on the fitted segment); per-channel sensor bias is a nuisance fitted
+   with every model (closed form).
+2. Recalibrate first: the model's own uncertain parameters (stiffness ratio, tyre stiffness)
+   within their bounds; a parameter error is not a missing effect.
+3. Screen: every candidate is simulated once at its probe size; the residual it predicts
+   (probe minus baseline) is scaled to best explain the residual (a first-order reduced model of
+   the full model); the score is the fraction of the residual SSE it explains.
+4. Fit the best two with the full model (bounded least squares), and accept the best only if
+   (a) the information criterion (BIC on the effective sample size) improves by more than
+   ACCEPT_DELTA_IC, (b) the held-out error falls with a 95 % interval above zero, and (c) a size
+   parameter's 95 % interval excludes its null value and every estimate is plausible.
+5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
+
+Data are split in alternating 0.5 s blocks: even blocks are fitted, odd blocks are held out.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sim.limits import InputError
+from sim.loop import fitting
+from sim.loop.dataset import Dataset
+from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext
+from sim.loop.residual import band, effective_samples, lowpass, response_metrics
+from sim.loop.simulate import SimulatorCache
+from sim.params import LiftParams
+from sim.provenance import provenance
+
+BLOCK_S = 0.5
+BOOT_BLOCK_S = 0.25
+ACCEPT_DELTA_IC = -6.0  # "strong" evidence on the BIC scale (Kass & Raftery, 1995)
+UNEXPLAINED_NRMSE = (
+    0.20  # above the model's own 1 ms vs 0.5 ms waveform difference (0.16, docs/loop.md)
+)
+MAX_EFFECTS = 2
+SHORTLIST = 2
+MIN_SCORE = 0.03
+ALIGN_RANGE_S = (-0.02, 0.06)
+RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal value
+    ("stiffness_ratio_factor", "stiffness_ratio", 0.7, 1.4),
+    ("wheel_stiffness_factor", "contacts.1.k_N_per_m_pow_e", 0.7, 1.4),
+)
+NUISANCE = 3  # per-channel sensor bias
+
+Effects = tuple[tuple[str, tuple[float, ...]], ...]
+
+
+@dataclass
+class Prediction:
+    accel: np.ndarray  # on the measured grid, low-passed
+    success: bool
+    message: str
+
+
+@dataclass
+class Candidate:
+    effect: str
+    score: float
+    parameters: dict[str, float] = field(default_factory=dict)
+    intervals: dict[str, list[float]] = field(default_factory=dict)
+    delta_ic: float = math.nan
+    heldout: dict[str, Any] = field(default_factory=dict)
+    checks: dict[str, bool] = field(default_factory=dict)
+    fitted: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "effect": self.effect,
+            "score": self.score,
+            "parameters": self.parameters,
+            "intervals": self.intervals,
+            "fitted": self.fitted,
+            "delta_information_criterion": self.delta_ic,
+            "checks": self.checks,
+            "heldout": self.heldout,
+        }
+
+
+class ResponseProblem:
+    """The measured record and everything needed to predict it with the full model."""
+
+    def __init__(self, dataset: Dataset, time_step_s: float = 1e-3):
+        if dataset.kind != "accelerometer":
+            raise InputError("kind", dataset.kind, "accelerometer for a response diagnosis")
+        cond = dataset.conditions
+        if cond["test"] not in ("curb", "pothole"):
+            raise InputError("conditions.test", cond["test"], "curb or pothole (simulated tests)")
+        height = float(cond.get("platform_height_m", 5.8))
+        if abs(height - 5.8) > 0.01:
+            raise InputError("conditions.platform_height_m", height, "5.8 (the thesis's tests)")
+        self.dataset = dataset
+        cols = dataset.columns
+        t = cols["t_s"] - cols["t_s"][0]
+        self.fs = float(dataset.meta["sensor"]["sample_rate_hz"])
+        raw = np.column_stack([cols[f"accel_{a}_m_per_s2"] for a in "xyz"])
+        self.t = t
+        self.meas = lowpass(raw, self.fs)
+        self.base_params = LiftParams.default().with_overrides(
+            {"loads_on": bool(cond.get("loads_on", True))}
+        )
+        self.cache = SimulatorCache(
+            cond["test"], float(cond["speed_m_per_s"]), time_step_s, float(t[-1]) + 0.1
+        )
+        self.fit_mask = (np.floor(t / BLOCK_S).astype(int) % 2) == 0
+        self.held_mask = ~self.fit_mask
+        self.weights = self._weights(raw)
+        self.shift_s = 0.0
+        self._raw: dict[Any, tuple[np.ndarray, np.ndarray, bool, str]] = {}
+        self.simulations = 0
+
+    def _weights(self, raw: np.ndarray) -> np.ndarray:
+        """1/sqrt(noise^2 + (5 % of the channel's band RMS)^2): the noise is estimated from the
+        content above 30 Hz (median absolute deviation), scaled to the 0-20 Hz band."""
+        hf = raw - lowpass(raw, self.fs, 30.0)
+        mad = np.median(np.abs(hf - np.median(hf, axis=0)), axis=0) * 1.4826
+        nyq = self.fs / 2
+        noise_band = mad * math.sqrt(nyq / max(nyq - 30.0, 1.0)) * math.sqrt(20.0 / nyq)
+        rms = np.sqrt(np.mean(band(self.meas, self.fs) ** 2, axis=0))
+        return 1.0 / np.sqrt(noise_band**2 + (0.05 * rms) ** 2 + 1e-12)
+
+    # ------------------------------------------------------------------ predictions
+    def params_for(self, recal: tuple[float, ...], effects: Effects) -> LiftParams:
+        data = self.base_params.to_dict()
+        overrides: dict[str, Any] = {}
+        for (_name, path, _lo, _hi), factor in zip(RECALIBRATION, recal, strict=True):
+            if path == "stiffness_ratio":
+                overrides[path] = data["stiffness_ratio"] * factor
+            else:
+                overrides[path] = data["contacts"]["1"]["k_N_per_m_pow_e"] * factor
+        params = self.base_params.with_overrides(overrides)
+        for name, values in effects:
+            effect = LIBRARY[name]
+            if effect.kind == "params":
+                params = effect.params(params, self.values_of(effect, values))
+        return params
+
+    def values_of(self, effect: CandidateEffect, values: tuple[float, ...]) -> dict[str, float]:
+        names = [p.name for p in effect.parameters_for("accelerometer")]
+        return dict(zip(names, values, strict=True))
+
+    def _simulate(self, recal: tuple[float, ...], effects: Effects) -> tuple[Any, ...]:
+        dynamic = tuple((n, v) for n, v in effects if LIBRARY[n].kind != "sensor")
+        key = (tuple(round(x, 10) for x in recal), dynamic)
+        if key not in self._raw:
+            sim = self.cache.get(self.params_for(recal, dynamic))
+            context = EffectContext(tilt_stiffness=sim.tilt_stiffness)
+            elements: list[Any] = []
+            for name, values in dynamic:
+                effect = LIBRARY[name]
+                if effect.kind == "elements":
+                    elements += effect.elements(self.values_of(effect, values), context)
+            out = sim.run(elements)
+            self.simulations += 1
+            self._raw[key] = (out.t_s, out.accel_m_per_s2, out.success, out.message)
+        return self._raw[key]
+
+    def predict(self, recal: tuple[float, ...], effects: Effects) -> Prediction:
+        t_model, accel, ok, message = self._simulate(recal, effects)
+        for name, values in effects:
+            effect = LIBRARY[name]
+            if effect.kind == "sensor":
+                accel = effect.sensor(accel, self.values_of(effect, values))
+        return Prediction(self._on_grid(t_model, accel, self.shift_s), ok, message)
+
+    def _on_grid(self, t_model: np.ndarray, accel: np.ndarray, shift: float) -> np.ndarray:
+        tq = np.clip(self.t + shift, t_model[0], t_model[-1])
+        grid = np.column_stack([np.interp(tq, t_model, accel[:, i]) for i in range(3)])
+        return lowpass(grid, self.fs)
+
+    def align(self, recal: tuple[float, ...], effects: Effects) -> float:
+        """Trigger offset minimising the fitted residual (1 ms grid, then 0.1 ms)."""
+        t_model, accel, _ok, _msg = self._simulate(recal, effects)
+
+        def cost(shift: float) -> float:
+            r = self.residual(self._on_grid(t_model, accel, shift), self.fit_mask)
+            return float(np.dot(r, r))
+
+        grid = np.arange(ALIGN_RANGE_S[0], ALIGN_RANGE_S[1] + 1e-9, 1e-3)
+        best = float(grid[int(np.argmin([cost(s) for s in grid]))])
+        fine = np.arange(best - 1e-3, best + 1e-3 + 1e-9, 1e-4)
+        self.shift_s = float(fine[int(np.argmin([cost(s) for s in fine]))])
+        return self.shift_s
+
+    # ------------------------------------------------------------------ residuals
+    def bias(self, pred: np.ndarray) -> np.ndarray:
+        return np.mean((self.meas - pred)[self.fit_mask], axis=0)
+
+    def residual_matrix(self, pred: np.ndarray) -> np.ndarray:
+        """Weighted residual (N, 3) with the per-channel bias (fitted on the fit blocks) removed."""
+        return (self.meas - pred - self.bias(pred)) * self.weights
+
+    def residual(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        return self.residual_matrix(pred)[mask].ravel()
+
+    def n_eff_ratio(self, r_flat: np.ndarray) -> float:
+        r = r_flat.reshape(-1, 3)
+        return float(np.mean([effective_samples(r[:, i]) / len(r) for i in range(3)]))
+
+    def error(self, pred: np.ndarray, mask: np.ndarray) -> float:
+        """Band NRMSE over the three channels: sqrt(sum residual^2 / sum measured^2), 0.2-20 Hz."""
+        rb = band(self.meas - pred, self.fs)[mask]
+        mb = band(self.meas, self.fs)[mask]
+        return float(math.sqrt(np.sum(rb**2) / max(np.sum(mb**2), 1e-300)))
+
+    def close(self) -> None:
+        self.cache.close()
+
+
+def _ic(problem: ResponseProblem, r: np.ndarray, k: int, n_eff_ratio: float) -> float:
+    n = len(r)
+    return fitting.information_criterion(float(np.dot(r, r)), n, n * n_eff_ratio, k)
+
+
+def _heldout(problem: ResponseProblem, before: np.ndarray, after: np.ndarray) -> dict[str, Any]:
+    m = problem.held_mask
+    rb, ra = problem.residual_matrix(before)[m], problem.residual_matrix(after)[m]
+    ref = (band(problem.meas, problem.fs) * problem.weights)[m]
+    block = max(1, int(BOOT_BLOCK_S * problem.fs))
+    return fitting.block_bootstrap(
+        np.sum(rb**2, axis=1), np.sum(ra**2, axis=1), np.sum(ref**2, axis=1), block
+    )
+
+
+def recalibrate(problem: ResponseProblem, effects: Effects, max_nfev: int = 4) -> dict[str, Any]:
+    low = np.array([lo for _n, _p, lo, _hi in RECALIBRATION])
+    high = np.array([hi for _n, _p, _lo, hi in RECALIBRATION])
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        pred = problem.predict(tuple(float(v) for v in x), effects)
+        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+
+    fit = fitting.bounded_fit(
+        fun, np.ones(len(low)), low, high, problem.n_eff_ratio, step=0.03, max_nfev=max_nfev
+    )
+    names = [n for n, _p, _lo, _hi in RECALIBRATION]
+    return {
+        "factors": tuple(float(v) for v in fit.values),
+        "parameters": dict(zip(names, (float(v) for v in fit.values), strict=True)),
+        "intervals": {
+            n: [float(a), float(b)] for n, (a, b) in zip(names, fit.intervals, strict=True)
+        },
+        "bounds": {n: [lo, hi] for n, _p, lo, hi in RECALIBRATION},
+        "evaluations": fit.evaluations,
+    }
+
+
+def _failed(problem: ResponseProblem) -> np.ndarray:
+    return np.full(int(problem.fit_mask.sum()) * 3, 1e3)
+
+
+def _probe_values(effect: CandidateEffect, metrics: dict[str, Any]) -> list[float]:
+    values = []
+    for p in effect.parameters_for("accelerometer"):
+        v = p.probe
+        if p.name == "frequency_hz":  # start a structural mode at the peak the model lacks
+            peaks = metrics["accel_x"]["missing_peaks"]
+            inside = [q["frequency_hz"] for q in peaks if p.low <= q["frequency_hz"] <= p.high]
+            v = inside[0] if inside else p.probe
+        values.append(v)
+    return values
+
+
+def screen(
+    problem: ResponseProblem,
+    recal: tuple[float, ...],
+    effects: Effects,
+    base_pred: np.ndarray,
+    metrics: dict[str, Any],
+    exclude: set[str],
+) -> list[Candidate]:
+    """Score every candidate by how much of the residual its predicted signature explains."""
+    r0 = problem.residual(base_pred, problem.fit_mask)
+    sse0 = float(np.dot(r0, r0))
+    out = []
+    for name, effect in LIBRARY.items():
+        if name in exclude:
+            continue
+        plist = effect.parameters_for("accelerometer")
+        probe = _probe_values(effect, metrics)
+        pred = problem.predict(recal, (*effects, (name, tuple(probe))))
+        if not pred.success:
+            out.append(Candidate(name, 0.0, {p.name: v for p, v in zip(plist, probe, strict=True)}))
+            continue
+        # residual the effect predicts, as a direction: r(probe) = r0 - d
+        d = r0 - problem.residual(pred.accel, problem.fit_mask)
+        size = [i for i, p in enumerate(plist) if p.size][0]
+        p = plist[size]
+        lo_a, hi_a = sorted(
+            ((p.low - p.null) / (probe[size] - p.null), (p.high - p.null) / (probe[size] - p.null))
+        )
+        dd = float(np.dot(d, d))
+        alpha = float(np.clip(np.dot(r0, d) / dd, lo_a, hi_a)) if dd > 0 else 0.0
+        sse = float(np.dot(r0 - alpha * d, r0 - alpha * d))
+        start = list(probe)
+        start[size] = p.null + alpha * (probe[size] - p.null)
+        out.append(
+            Candidate(
+                name,
+                max(0.0, 1.0 - sse / sse0) if sse0 > 0 else 0.0,
+                {q.name: float(v) for q, v in zip(plist, start, strict=True)},
+            )
+        )
+    return sorted(out, key=lambda c: -c.score)
+
+
+def fit_candidate(
+    problem: ResponseProblem,
+    recal: tuple[float, ...],
+    effects: Effects,
+    candidate: Candidate,
+    base_pred: np.ndarray,
+    max_nfev: int = 5,
+) -> tuple[Candidate, np.ndarray]:
+    """Full-model bounded fit of one candidate, then the three acceptance checks."""
+    effect = LIBRARY[candidate.effect]
+    plist = effect.parameters_for("accelerometer")
+    low = np.array([p.low for p in plist])
+    high = np.array([p.high for p in plist])
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        pred = problem.predict(recal, (*effects, (effect.name, tuple(float(v) for v in x))))
+        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+
+    x0 = np.array([candidate.parameters[p.name] for p in plist])
+    # a start at the null value has no gradient for dead-zone-like laws: start at the probe
+    for i, p in enumerate(plist):
+        if p.size and abs(x0[i] - p.null) < 1e-3 * (p.high - p.low):
+            x0[i] = p.probe
+    fit = fitting.bounded_fit(fun, x0, low, high, problem.n_eff_ratio, max_nfev=max_nfev)
+    values = tuple(float(v) for v in fit.values)
+    after = problem.predict(recal, (*effects, (effect.name, values))).accel
+    r0 = problem.residual(base_pred, problem.fit_mask)
+    r1 = fit.residual
+    ratio = min(problem.n_eff_ratio(r0), problem.n_eff_ratio(r1))
+    k0 = (
+        len(RECALIBRATION)
+        + NUISANCE
+        + sum(len(LIBRARY[n].parameters_for("accelerometer")) for n, _ in effects)
+    )
+    delta_ic = _ic(problem, r1, k0 + len(plist), ratio) - _ic(problem, r0, k0, ratio)
+    held = _heldout(problem, base_pred, after)
+    size_ok = any(
+        p.size and (iv[0] > p.null or iv[1] < p.null)
+        for p, iv in zip(plist, fit.intervals, strict=True)
+    )
+    plausible = all(
+        p.plausible[0] <= v <= p.plausible[1] for p, v in zip(plist, values, strict=True)
+    )
+    candidate.parameters = {p.name: v for p, v in zip(plist, values, strict=True)}
+    candidate.intervals = {
+        p.name: [float(a), float(b)] for p, (a, b) in zip(plist, fit.intervals, strict=True)
+    }
+    candidate.delta_ic = float(delta_ic)
+    candidate.heldout = held
+    candidate.checks = {
+        "information_criterion_improves": bool(delta_ic < ACCEPT_DELTA_IC),
+        "heldout_improvement_ci_excludes_zero": bool(held["improvement_ci95"][0] > 0.0),
+        "parameter_ci_excludes_null": bool(size_ok),
+        "parameter_plausible": bool(plausible),
+    }
+    candidate.fitted = True
+    return candidate, after
+
+
+def joint_fit(
+    problem: ResponseProblem,
+    factors: tuple[float, ...],
+    effects: Effects,
+    selected: list[Candidate],
+    max_nfev: int = 4,
+) -> tuple[tuple[float, ...], Effects, list[Candidate], np.ndarray]:
+    """Refit the recalibration parameters and the selected effects' parameters together, so an
+    effect that recalibration partly absorbed gets its full size, and its interval accounts for
+    the correlation with the model's own parameters."""
+    plists = [LIBRARY[name].parameters_for("accelerometer") for name, _v in effects]
+    low = [lo for _n, _p, lo, _hi in RECALIBRATION] + [p.low for pl in plists for p in pl]
+    high = [hi for _n, _p, _lo, hi in RECALIBRATION] + [p.high for pl in plists for p in pl]
+    nrec = len(RECALIBRATION)
+
+    def unpack(x: np.ndarray) -> tuple[tuple[float, ...], Effects]:
+        out, i = [], nrec
+        for (name, _v), pl in zip(effects, plists, strict=True):
+            out.append((name, tuple(float(v) for v in x[i : i + len(pl)])))
+            i += len(pl)
+        return tuple(float(v) for v in x[:nrec]), tuple(out)
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        rec, eff = unpack(x)
+        pred = problem.predict(rec, eff)
+        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+
+    x0 = np.array([*factors, *(v for _n, vals in effects for v in vals)])
+    fit = fitting.bounded_fit(
+        fun, x0, np.array(low), np.array(high), problem.n_eff_ratio, step=0.02, max_nfev=max_nfev
+    )
+    new_factors, new_effects = unpack(fit.values)
+    i = nrec
+    for cand, pl in zip(selected, plists, strict=True):
+        cand.parameters = {p.name: float(fit.values[i + j]) for j, p in enumerate(pl)}
+        cand.intervals = {
+            p.name: [float(fit.intervals[i + j][0]), float(fit.intervals[i + j][1])]
+            for j, p in enumerate(pl)
+        }
+        i += len(pl)
+    problem.align(new_factors, new_effects)
+    return new_factors, new_effects, selected, problem.predict(new_factors, new_effects).accel
+
+
+def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
+    started = time.perf_counter()
+    problem = ResponseProblem(dataset, time_step_s)
+    try:
+        return _diagnose(problem, started)
+    finally:
+        problem.close()
+
+
+def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
+    nominal = (1.0,) * len(RECALIBRATION)
+    problem.align(nominal, ())
+    nominal_pred = problem.predict(nominal, ())
+    if not nominal_pred.success:
+        raise RuntimeError(f"baseline simulation failed: {nominal_pred.message}")
+    recal = recalibrate(problem, ())
+    factors = recal["factors"]
+    problem.align(factors, ())
+    base = problem.predict(factors, ()).accel
+    base_metrics = response_metrics(problem.meas - problem.bias(base), base, problem.fs)
+    effects: Effects = ()
+    current = base
+    current_metrics = base_metrics
+    all_candidates: list[Candidate] = []
+    selected: list[Candidate] = []
+    for _round in range(MAX_EFFECTS):
+        if selected and problem.error(current, problem.fit_mask) <= UNEXPLAINED_NRMSE:
+            break  # what is left is within the model's own numerical discrepancy
+        screened = screen(
+            problem, factors, effects, current, current_metrics, {c.effect for c in selected}
+        )
+        shortlist = [c for c in screened if c.score >= MIN_SCORE][:SHORTLIST]
+        fitted = []
+        for cand in shortlist:
+            cand, after = fit_candidate(problem, factors, effects, cand, current)
+            fitted.append((cand, after))
+        all_candidates += screened
+        accepted = [(c, a) for c, a in fitted if all(c.checks.values())]
+        if not accepted:
+            break
+        best, after = min(accepted, key=lambda ca: ca[0].delta_ic)
+        selected.append(best)
+        effects = (*effects, (best.effect, tuple(best.parameters.values())))
+        current = after
+        current_metrics = response_metrics(
+            problem.meas - problem.bias(current), current, problem.fs
+        )
+    if selected:  # final fit: recalibration and the selected effects together (full model)
+        factors, effects, selected, current = joint_fit(problem, factors, effects, selected)
+        current_metrics = response_metrics(
+            problem.meas - problem.bias(current), current, problem.fs
+        )
+    error_after = problem.error(current, problem.fit_mask)
+    if selected:
+        verdict = "effect_found"
+    elif problem.error(base, problem.fit_mask) > UNEXPLAINED_NRMSE:
+        verdict = "unexplained_residual"
+    else:
+        verdict = "no_missing_effect"
+    held = _heldout(problem, base, current)
+    unexplained_after = error_after > UNEXPLAINED_NRMSE
+    prov = provenance(
+        problem.params_for(factors, ()),
+        problem.cache.dt,
+        dataset=problem.dataset.name,
+        test=problem.dataset.conditions["test"],
+    )
+    # first-round scores per effect (the later rounds' scores are in the report's rounds)
+    first: dict[str, Candidate] = {}
+    for c in all_candidates:
+        first.setdefault(c.effect, c)
+    report = {
+        "verdict": verdict,
+        "baseline": {
+            "error": {
+                "nrmse_band_fit": problem.error(base, problem.fit_mask),
+                "nrmse_band_heldout": problem.error(base, problem.held_mask),
+                "nrmse_band_nominal_fit": problem.error(nominal_pred.accel, problem.fit_mask),
+                "band_hz": [0.2, 20.0],
+            },
+            "metrics": {
+                "channels": base_metrics,
+                "recalibration": recal,
+                "time_offset_s": problem.shift_s,
+                "sensor_bias_m_per_s2": problem.bias(base).tolist(),
+            },
+        },
+        "candidates": [
+            {
+                "effect": c.effect,
+                "score": c.score,
+                "parameters": c.parameters,
+                "intervals": c.intervals,
+            }
+            for c in sorted(first.values(), key=lambda c: -c.score)
+        ],
+        "selected": [
+            {"effect": c.effect, "parameters": c.parameters, "intervals": c.intervals}
+            for c in selected
+        ],
+        "after": {
+            "error": {
+                "nrmse_band_fit": error_after,
+                "nrmse_band_heldout": problem.error(current, problem.held_mask),
+                "band_hz": [0.2, 20.0],
+            },
+            "metrics": {
+                "channels": current_metrics,
+                "unexplained_residual_remaining": bool(unexplained_after and bool(selected)),
+                "recalibration_factors": dict(
+                    zip([n for n, *_r in RECALIBRATION], factors, strict=True)
+                ),
+                "fits": [c.as_dict() for c in all_candidates if c.fitted],
+                "simulations": problem.simulations,
+                "settles": problem.cache.settles,
+                "wall_s": time.perf_counter() - started,
+                "provenance": {k: v for k, v in prov.items() if k != "params"},
+            },
+        },
+        "heldout": {
+            "before": {
+                "nrmse_weighted": held["nrmse_before"],
+                "nrmse_weighted_ci95": held["nrmse_before_ci95"],
+            },
+            "after": {
+                "nrmse_weighted": held["nrmse_after"],
+                "nrmse_weighted_ci95": held["nrmse_after_ci95"],
+                "improvement": held["improvement"],
+                "improvement_ci95": held["improvement_ci95"],
+            },
+        },
+        "_series": {
+            "t_s": problem.t,
+            "measured": problem.meas,
+            "before": base + problem.bias(base),
+            "after": current + problem.bias(current),
+            "fit_mask": problem.fit_mask,
+        },
+    }
+    return report

@@ -1,0 +1,270 @@
+"""The candidate-effect library: what an ideal model may lack, as small objects with one contract.
+
+Every effect has a `name`, bounded `parameters` (each with a null value, a screening probe and a
+physically plausible range), says how it `changes` the model and which residual `signature` it
+predicts, and turns parameter values into a model change through exactly one of:
+
+- `elements(values, context)`: force elements for the full model (sim.loop.elements, library
+  fidelity), for effects that leave the static equilibrium alone;
+- `params(base, values)`: a parameter change (LiftParams.with_overrides), which needs a new settle;
+- `sensor(accel, values)`: a post-processing of the accelerometer signal.
+
+`context` gives what an effect's law needs from the model it is added to (the stack's tilt
+stiffness). Parameter names carry their units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from sim.loop import elements
+from sim.params import LiftParams
+
+
+@dataclass(frozen=True)
+class Parameter:
+    name: str
+    low: float
+    high: float
+    probe: float  # typical size, used to screen
+    plausible: tuple[float, float]
+    null: float = 0.0  # the value at which the effect vanishes
+    size: bool = True  # a size parameter (its interval must exclude `null` to accept)
+
+
+@dataclass
+class EffectContext:
+    """What effect laws need from the model they are added to."""
+
+    tilt_stiffness: Callable[[], float]
+
+
+class CandidateEffect:
+    name: ClassVar[str]
+    changes: ClassVar[str]
+    signature: ClassVar[str]
+    parameters: ClassVar[tuple[Parameter, ...]]
+    kind: ClassVar[str] = "elements"  # elements | params | sensor
+    data_kinds: ClassVar[tuple[str, ...]] = ("accelerometer",)
+
+    def parameters_for(self, data_kind: str) -> tuple[Parameter, ...]:
+        return self.parameters
+
+    def elements(self, values: dict[str, float], context: EffectContext) -> list[Any]:
+        return []
+
+    def params(self, base: LiftParams, values: dict[str, float]) -> LiftParams:
+        return base
+
+    def sensor(self, accel: np.ndarray, values: dict[str, float]) -> np.ndarray:
+        return accel
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "effect": self.name,
+            "changes": self.changes,
+            "signature": self.signature,
+            "parameters": [
+                {
+                    "name": p.name,
+                    "bounds": [p.low, p.high],
+                    "plausible": list(p.plausible),
+                    "null": p.null,
+                }
+                for p in self.parameters
+            ],
+        }
+
+
+class Clearance(CandidateEffect):
+    name = "clearance"
+    changes = (
+        "free play of +-gap in the stack's tilt (worn scissor pins and rollers): the tilt "
+        "stiffness is lost inside the gap; smooth dead zone k(x - g tanh(x/g))"
+    )
+    signature = (
+        "pitch frequency falls as the amplitude decays (softening at small amplitude); "
+        "a slow tail that the ideal model damps"
+    )
+    parameters = (Parameter("gap_rad", 0.0, 5e-3, 1e-3, (5e-5, 4e-3)),)
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [
+            elements.SmoothClearance(
+                gap_rad=values["gap_rad"], tilt_stiffness_N_m_per_rad=context.tilt_stiffness()
+            )
+        ]
+
+
+class CoulombFriction(CandidateEffect):
+    name = "coulomb_friction"
+    changes = "dry friction torque on the stack's tilt (pins, rollers): -T tanh(rate/2e-3 rad/s)"
+    signature = (
+        "amplitude decays linearly rather than exponentially: the log decrement grows as the "
+        "amplitude falls; the motion stops early"
+    )
+    parameters = (Parameter("torque_N_m", 0.0, 3000.0, 300.0, (5.0, 2500.0)),)
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [elements.TanhCoulomb(torque_N_m=values["torque_N_m"])]
+
+
+class QuadraticDampingEffect(CandidateEffect):
+    name = "quadratic_damping"
+    changes = "amplitude-dependent damping of the tilt: -c2 rate |rate| (orifice-like)"
+    signature = "the log decrement is larger at large amplitude (early cycles), ideal later"
+    parameters = (Parameter("c2_N_m_s2_per_rad2", 0.0, 2e6, 2e5, (1e3, 1.5e6)),)
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [elements.QuadraticDamping(c2_N_m_s2_per_rad2=values["c2_N_m_s2_per_rad2"])]
+
+
+class TyreHysteresisEffect(CandidateEffect):
+    name = "tyre_hysteresis"
+    changes = (
+        "hysteretic vertical force in each loaded solid tyre against its vertical velocity, "
+        "-F tanh(vz/2 mm/s)"
+    )
+    signature = (
+        "extra, amplitude-dependent damping of the vertical (4-7 Hz) bounce and of the rocking "
+        "on the tyres; vertical channel first"
+    )
+    parameters = (Parameter("force_N", 0.0, 1500.0, 150.0, (5.0, 1200.0)),)
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [elements.TyreHysteresis(force_N=values["force_N"])]
+
+
+class TrappedAirEffect(CandidateEffect):
+    name = "trapped_air"
+    changes = (
+        "air in the lift cylinder: a gas spring in series with the oil; the dynamic actuator "
+        "stiffness falls by `softening`, stiffer in compression (second-order gas law)"
+    )
+    signature = (
+        "lower vertical-bounce frequency, asymmetric vertical response (compression peaks "
+        "larger than extension); pitch nearly untouched"
+    )
+    parameters = (Parameter("softening", 0.0, 0.95, 0.5, (0.02, 0.9)),)
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [elements.TrappedAir(softening=values["softening"])]
+
+
+class StructuralModeEffect(CandidateEffect):
+    name = "structural_mode"
+    changes = (
+        "arm flexibility: a secondary fore-aft oscillator on the platform (modal mass, "
+        "frequency; damping ratio 2%)"
+    )
+    signature = "a spectral peak in the longitudinal channel that the model lacks"
+    parameters = (
+        Parameter("modal_mass_kg", 0.0, 150.0, 30.0, (1.0, 120.0)),
+        Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False),
+    )
+
+    def elements(self, values, context):  # type: ignore[no-untyped-def]
+        return [
+            elements.StructuralMode(
+                modal_mass_kg=values["modal_mass_kg"], frequency_hz=values["frequency_hz"]
+            )
+        ]
+
+
+class SensorMisalignment(CandidateEffect):
+    name = "sensor_misalignment"
+    kind = "sensor"
+    changes = (
+        "the accelerometer is tilted on its mount by roll and pitch angles (its bias is fitted "
+        "with every model, as a nuisance)"
+    )
+    signature = (
+        "the vertical bounce appears in the longitudinal and lateral channels "
+        "(cross-axis coupling in phase with the vertical channel)"
+    )
+    parameters = (
+        Parameter("pitch_rad", -0.06, 0.06, 0.02, (-0.05, 0.05)),
+        Parameter("roll_rad", -0.06, 0.06, 0.02, (-0.05, 0.05)),
+    )
+
+    def sensor(self, accel, values):  # type: ignore[no-untyped-def]
+        return rotate_sensor(accel, values["roll_rad"], values["pitch_rad"], 0.0)
+
+
+class MassOffset(CandidateEffect):
+    name = "mass_offset"
+    kind = "params"
+    data_kinds = ("accelerometer", "cg_table")
+    changes = (
+        "an unmodelled mass on the platform (tools, a different load), and for CG tables a "
+        "vertical offset of the chassis's CM from Table 1"
+    )
+    signature = (
+        "pitch and vertical frequencies both shift (not as a stiffness change does); CG error "
+        "growing with height (platform mass) or constant (chassis CM)"
+    )
+    parameters = (Parameter("platform_mass_offset_kg", -100.0, 150.0, 40.0, (-90.0, 140.0)),)
+    cg_parameters = (
+        Parameter("platform_mass_offset_kg", -100.0, 150.0, 40.0, (-90.0, 140.0)),
+        Parameter("chassis_cg_z_offset_m", -0.06, 0.06, -0.01, (-0.05, 0.05)),
+    )
+
+    def parameters_for(self, data_kind: str) -> tuple[Parameter, ...]:
+        return self.cg_parameters if data_kind == "cg_table" else self.parameters
+
+    def params(self, base, values):  # type: ignore[no-untyped-def]
+        parts = base.to_dict()["parts"]
+        plat = parts["main_platform_and_extension"]
+        dm = values.get("platform_mass_offset_kg", 0.0)
+        scale = (plat["mass_kg"] + dm) / plat["mass_kg"]
+        overrides: dict[str, Any] = {
+            "parts.main_platform_and_extension.mass_kg": plat["mass_kg"] + dm,
+            "parts.main_platform_and_extension.inertia_kg_m2": [
+                i * scale for i in plat["inertia_kg_m2"]
+            ],
+        }
+        dz = values.get("chassis_cg_z_offset_m", 0.0)
+        if dz:
+            cm = list(parts["base"]["cm_m"])
+            cm[2] += dz
+            overrides["parts.base.cm_m"] = cm
+        return base.with_overrides(overrides)
+
+
+def rotate_sensor(accel: np.ndarray, roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Specific force seen by a sensor rotated from the platform axes by Rz(yaw)Ry(pitch)Rx(roll):
+    f_sensor = R^T f_platform."""
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    rot = rz @ ry @ rx
+    return accel @ rot  # rows: (R^T f)^T = f^T R
+
+
+LIBRARY: dict[str, CandidateEffect] = {
+    e.name: e
+    for e in (
+        Clearance(),
+        CoulombFriction(),
+        QuadraticDampingEffect(),
+        TyreHysteresisEffect(),
+        TrappedAirEffect(),
+        StructuralModeEffect(),
+        SensorMisalignment(),
+        MassOffset(),
+    )
+}
+EFFECT_NAMES = tuple(LIBRARY)

@@ -1,0 +1,118 @@
+"""Bounded least squares on expensive simulations, and the statistics the acceptance rules use.
+
+Parameters are fitted in unit coordinates u in [0, 1] (value = low + u (high - low)) with
+scipy.optimize.least_squares (trf, bounds) and a forward-difference Jacobian whose evaluations
+are memoised, so a repeated point costs no simulation. Intervals come from the Jacobian at the
+solution, inflated by n / n_eff for autocorrelated residuals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import optimize
+
+Z95 = 1.959963984540054
+
+
+@dataclass
+class FitResult:
+    values: np.ndarray
+    intervals: np.ndarray  # (p, 2), 95 %
+    residual: np.ndarray
+    evaluations: int
+    success: bool
+    message: str
+
+
+def bounded_fit(
+    fun: Callable[[np.ndarray], np.ndarray],
+    x0: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+    n_eff_ratio: Callable[[np.ndarray], float],
+    step: float = 0.02,
+    max_nfev: int = 6,
+) -> FitResult:
+    """Minimise |fun(x)|^2 for low <= x <= high. `n_eff_ratio(residual)` gives n_eff / n."""
+    span = high - low
+    memo: dict[tuple[float, ...], np.ndarray] = {}
+
+    def f_unit(u: np.ndarray) -> np.ndarray:
+        key = tuple(np.round(u, 9))
+        if key not in memo:
+            memo[key] = fun(low + np.clip(u, 0.0, 1.0) * span)
+        return memo[key]
+
+    def jac_unit(u: np.ndarray) -> np.ndarray:
+        r0 = f_unit(u)
+        cols = []
+        for i in range(len(u)):
+            h = step if u[i] + step <= 1.0 else -step
+            du = np.array(u, float)
+            du[i] += h
+            cols.append((f_unit(du) - r0) / h)
+        return np.column_stack(cols)
+
+    u0 = np.clip((np.asarray(x0, float) - low) / span, 0.0, 1.0)
+    res = optimize.least_squares(
+        f_unit, u0, jac=jac_unit, bounds=(0.0, 1.0), method="trf", max_nfev=max_nfev, x_scale=1.0
+    )
+    u = res.x
+    r = f_unit(u)
+    jac = jac_unit(u)
+    n, p = len(r), len(u)
+    ssr = float(np.dot(r, r))
+    ratio = max(n_eff_ratio(r), 1.0 / n)
+    try:
+        cov_u = np.linalg.inv(jac.T @ jac) * ssr / max(n - p, 1) / ratio
+        sd = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * span
+    except np.linalg.LinAlgError:
+        sd = np.full(p, math.inf)
+    values = low + u * span
+    intervals = np.column_stack([values - Z95 * sd, values + Z95 * sd])
+    return FitResult(values, intervals, r, len(memo), bool(res.success), str(res.message))
+
+
+def information_criterion(ssr: float, n: int, n_eff: float, k: int) -> float:
+    """BIC on the effective sample size: n_eff ln(SSR/n) + k ln(n_eff)."""
+    return float(n_eff * math.log(max(ssr, 1e-300) / n) + k * math.log(max(n_eff, 2.0)))
+
+
+def block_bootstrap(
+    before_sq: np.ndarray,
+    after_sq: np.ndarray,
+    reference_sq: np.ndarray,
+    block: int,
+    seed: int = 0,
+    draws: int = 2000,
+) -> dict[str, Any]:
+    """Held-out comparison with 95 % intervals from a paired block bootstrap (blocks of `block`
+    samples keep the residuals' autocorrelation): NRMSE before and after (sqrt of squared
+    residual over squared signal) and the relative improvement 1 - SSE_after / SSE_before."""
+    nb = max(1, len(before_sq) // block)
+    starts = np.arange(0, nb * block, block)
+    b, a, s = (
+        np.add.reduceat(x[: nb * block], starts) for x in (before_sq, after_sq, reference_sq)
+    )
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, nb, (draws, nb))
+    bs, as_, ss = b[idx].sum(axis=1), a[idx].sum(axis=1), np.maximum(s[idx].sum(axis=1), 1e-300)
+    boot_imp = 1.0 - as_ / np.maximum(bs, 1e-300)
+
+    def ci(x: np.ndarray) -> list[float]:
+        return [float(np.quantile(x, 0.025)), float(np.quantile(x, 0.975))]
+
+    return {
+        "nrmse_before": float(math.sqrt(b.sum() / max(s.sum(), 1e-300))),
+        "nrmse_before_ci95": ci(np.sqrt(bs / ss)),
+        "nrmse_after": float(math.sqrt(a.sum() / max(s.sum(), 1e-300))),
+        "nrmse_after_ci95": ci(np.sqrt(as_ / ss)),
+        "improvement": float(1.0 - a.sum() / max(b.sum(), 1e-300)),
+        "improvement_ci95": ci(boot_imp),
+        "blocks": int(nb),
+    }

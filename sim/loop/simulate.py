@@ -1,0 +1,150 @@
+"""Simulating a measured test with the full model: settle once, replay from the settled state.
+
+`ResponseSimulator` builds the curb or pothole test of sim.validation once (assembly, settling,
+travel speed), saves the PyBullet state, and replays the response from it for every candidate
+model: candidate effects that leave the static equilibrium alone (all those of
+sim.loop.effects except a mass offset) then cost one response, not one settle plus a response.
+Parameter changes (recalibration, mass offset) need a new simulator: `SimulatorCache` keeps
+them by parameter hash.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim import analysis
+from sim.assembly import settle
+from sim.limits import RESPONSE_TESTS, InputError
+from sim.loop.elements import ExternalTorqueProbe
+from sim.model import LiftModel, ModelEffect, Record
+from sim.params import LiftParams
+from sim.validation import build_test
+
+ACCEL_COLUMNS = ("accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2")
+
+
+@dataclass
+class SimulatedResponse:
+    """Platform accelerometer specific force at the model's step (sensor axes = platform axes)."""
+
+    t_s: np.ndarray
+    accel_m_per_s2: np.ndarray  # (N, 3)
+    success: bool
+    message: str
+    wall_s: float
+
+
+def zero_velocities(model: LiftModel) -> None:
+    p = model.p
+    p.resetBaseVelocity(model.base_id, (0, 0, 0), (0, 0, 0))
+    p.resetBaseVelocity(model.scissor_id, (0, 0, 0), (0, 0, 0))
+    for j in range(p.getNumJoints(model.scissor_id)):
+        p.resetJointState(model.scissor_id, j, p.getJointState(model.scissor_id, j)[0], 0.0)
+
+
+class ResponseSimulator:
+    """One settled test (curb or pothole) that can be replayed with different effects."""
+
+    def __init__(
+        self,
+        test: str,
+        params: LiftParams,
+        speed_m_per_s: float = 0.29,
+        time_step_s: float = 1e-3,
+        duration_s: float = 6.0,
+    ):
+        if test not in RESPONSE_TESTS:
+            raise InputError("test", test, "curb or pothole")
+        self.test, self.params, self.duration_s = test, params, duration_s
+        self.time_step_s = time_step_s
+        self.model = build_test(test, params, speed_m_per_s, time_step_s)
+        self._state = self.model.p.saveState()
+        self._piston = self.model.piston
+        self.runs = 0
+        self._tilt_stiffness: float | None = None
+
+    def run(self, effects: Sequence[ModelEffect] = ()) -> SimulatedResponse:
+        started = time.perf_counter()
+        model = self.model
+        model.p.restoreState(stateId=self._state)
+        model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
+        model.effects = tuple(effects)
+        model.record = Record()
+        steps = int(round(self.duration_s / self.time_step_s))
+        check_every = max(1, int(round(0.1 / self.time_step_s)))
+        message = "ok"
+        for i in range(steps):
+            model.step()
+            if i % check_every == 0:
+                height = model.platform_height()
+                if not math.isfinite(height) or height < 0.5:
+                    message = "simulation diverged or collapsed"
+                    break
+        series = model.record.arrays()
+        model.effects = ()
+        model.record = None
+        self.runs += 1
+        t = series["t_s"]
+        vel = np.column_stack([series["sensor_vx"], series["sensor_vy"], series["sensor_vz"]])
+        quat = np.column_stack([series["qx"], series["qy"], series["qz"], series["qw"]])
+        ok = message == "ok" and bool(np.all(np.isfinite(vel)))
+        accel = (
+            analysis.accelerometer(t, vel, quat, np.array(model.gravity))
+            if ok
+            else np.zeros((len(t), 3))
+        )
+        return SimulatedResponse(
+            t, accel, ok, message if ok else "simulation diverged", time.perf_counter() - started
+        )
+
+    def tilt_stiffness(self, torque_N_m: float = 4000.0) -> float:
+        """Static stiffness of the stack's tilt relative to the chassis, N m/rad: apply a torque
+        pair of +-torque_N_m from the settled state, settle, and difference the tilts."""
+        if self._tilt_stiffness is None:
+            tilts = []
+            for sign in (1.0, -1.0):
+                probe = ExternalTorqueProbe(sign * torque_N_m)
+                model = self.model
+                model.p.restoreState(stateId=self._state)
+                model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
+                zero_velocities(model)
+                model.effects = (probe,)
+                settle(model, 1.5, ke_tol_j=1e-5)
+                model.effects = ()
+                tilts.append(probe.tilts_rad[-1])
+            self._tilt_stiffness = 2 * torque_N_m / (tilts[0] - tilts[1])
+        return self._tilt_stiffness
+
+    def close(self) -> None:
+        self.model.p.removeState(self._state)
+        self.model.close()
+
+
+class SimulatorCache:
+    """Settled simulators by parameter hash (a recalibration revisits a handful of sets)."""
+
+    def __init__(self, test: str, speed_m_per_s: float, time_step_s: float, duration_s: float):
+        self.test, self.speed, self.dt, self.duration = test, speed_m_per_s, time_step_s, duration_s
+        self._sims: dict[str, ResponseSimulator] = {}
+        self.settles = 0
+
+    def get(self, params: LiftParams) -> ResponseSimulator:
+        sim = self._sims.get(params.hash)
+        if sim is None:
+            if len(self._sims) >= 6:  # keep memory bounded: drop the oldest
+                oldest = next(iter(self._sims))
+                self._sims.pop(oldest).close()
+            sim = ResponseSimulator(self.test, params, self.speed, self.dt, self.duration)
+            self._sims[params.hash] = sim
+            self.settles += 1
+        return sim
+
+    def close(self) -> None:
+        for sim in self._sims.values():
+            sim.close()
+        self._sims.clear()

@@ -1,0 +1,106 @@
+"""Force elements of the candidate effects: their laws, and how they enter the full model."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from sim.loop import elements
+from sim.loop.effects import LIBRARY, EffectContext
+from sim.loop.simulate import ResponseSimulator
+from sim.model import Accumulator
+from sim.params import LiftParams
+
+
+def test_tilt_torque_pair_adds_no_net_force_or_moment():
+    base = SimpleNamespace(
+        R=(1, 0, 0, 0, math.cos(0.1), -math.sin(0.1), 0, math.sin(0.1), math.cos(0.1))
+    )
+    a, b = Accumulator(), Accumulator()
+    elements.add_tilt_torque(base, a, b, 123.0)  # type: ignore[arg-type]
+    assert (a.fx, a.fy, a.fz, b.fx, b.fy, b.fz) == (0, 0, 0, 0, 0, 0)
+    assert (a.tx + b.tx, a.ty + b.ty, a.tz + b.tz) == pytest.approx((0, 0, 0))
+    assert math.hypot(b.tx, b.ty, b.tz) == pytest.approx(123.0)
+
+
+def test_smooth_and_hard_clearance_share_the_dead_zone_asymptote():
+    k, g = 5e5, 1e-3
+    hard = elements.HardClearance(gap_rad=g, tilt_stiffness_N_m_per_rad=k)
+    smooth = elements.SmoothClearance(gap_rad=g, tilt_stiffness_N_m_per_rad=k)
+    for x in (5e-3, -8e-3):  # far outside the gap the restoring law is k (x -+ g) in both
+        assert smooth.torque(x, 0, 1e-3) == pytest.approx(hard.torque(x, 0, 1e-3), rel=1e-3)
+    assert hard.torque(0.5 * g, 0, 1e-3) == pytest.approx(k * 0.5 * g)  # cancels k x inside
+    assert abs(smooth.torque(0.5 * g, 0, 1e-3)) < abs(hard.torque(0.5 * g, 0, 1e-3))
+
+
+def test_lugre_slides_at_the_coulomb_torque_and_sticks_below_it():
+    lugre = elements.LuGre(torque_N_m=300.0)
+    for _ in range(2000):
+        tau = lugre.torque(0.0, 0.05, 5e-4)  # steady sliding far above the Stribeck rate
+    assert tau == pytest.approx(-300.0, rel=0.02)
+    tanh = elements.TanhCoulomb(torque_N_m=300.0)
+    assert tanh.torque(0.0, 0.05, 1e-3) == pytest.approx(-300.0, rel=1e-6)
+    stuck = elements.LuGre(torque_N_m=300.0)
+    tau = stuck.torque(0.0, 1e-6, 5e-4)  # pre-sliding: a stiff bristle, far below Tc
+    assert abs(tau) < 30.0
+
+
+def test_trapped_air_library_law_is_the_second_order_expansion_of_the_exact_gas_law():
+    model = SimpleNamespace(act_k=9e7)
+    f0 = 6.0e4
+    s0 = f0 / 9e7  # the built-in law is a spring: f0 = k s0 at rest
+    for d in (2e-5, -2e-5, 1e-4, -1e-4):
+        lib = elements.TrappedAir(softening=0.5)
+        exact = elements.TrappedAir(softening=0.5, exact=True)
+        lib.actuator_force(model, s0, 0.0, f0)
+        exact.actuator_force(model, s0, 0.0, f0)
+        nominal = f0 + 9e7 * d
+        fl = lib.actuator_force(model, s0 + d, 0.0, nominal)
+        fe = exact.actuator_force(model, s0 + d, 0.0, nominal)
+        assert (fl - f0) == pytest.approx(0.5 * 9e7 * d, rel=0.05)  # softened by half
+        assert (fl - f0) == pytest.approx(fe - f0, rel=0.02)
+    lib = elements.TrappedAir(softening=0.5)
+    lib.actuator_force(model, s0, 0.0, f0)
+    up = lib.actuator_force(model, s0 + 1e-4, 0.0, f0 + 9e3) - f0
+    down = f0 - lib.actuator_force(model, s0 - 1e-4, 0.0, f0 - 9e3)
+    assert up > down  # stiffer in compression: the asymmetry
+
+
+@pytest.fixture(scope="module")
+def short_curb():
+    sim = ResponseSimulator("curb", LiftParams.default(), duration_s=2.0)
+    yield sim
+    sim.close()
+
+
+@pytest.mark.slow
+def test_replay_is_exact_and_null_effects_change_nothing(short_curb):
+    base = short_curb.run()
+    again = short_curb.run()
+    np.testing.assert_array_equal(base.accel_m_per_s2, again.accel_m_per_s2)
+    context = EffectContext(short_curb.tilt_stiffness)
+    for name, effect in LIBRARY.items():
+        if effect.kind != "elements":
+            continue
+        values = {p.name: (p.null if p.size else p.probe) for p in effect.parameters}
+        out = short_curb.run(effect.elements(values, context))
+        np.testing.assert_allclose(out.accel_m_per_s2, base.accel_m_per_s2, atol=1e-9, err_msg=name)
+
+
+@pytest.mark.slow
+def test_tilt_stiffness_probe_is_linear_and_the_effects_change_the_response(short_curb):
+    k = short_curb.tilt_stiffness()
+    short_curb._tilt_stiffness = None
+    k_half = short_curb.tilt_stiffness(2000.0)
+    assert k == pytest.approx(k_half, rel=0.05)
+    assert 1e5 < k < 5e6
+    base = short_curb.run().accel_m_per_s2
+    context = EffectContext(short_curb.tilt_stiffness)
+    for name in ("clearance", "coulomb_friction", "trapped_air", "structural_mode"):
+        effect = LIBRARY[name]
+        values = {p.name: p.probe for p in effect.parameters}
+        out = short_curb.run(effect.elements(values, context)).accel_m_per_s2
+        assert np.sqrt(np.mean((out - base) ** 2)) > 0.02, name

@@ -1,0 +1,136 @@
+"""Residual metrics and fitting statistics on signals whose answer is known."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim.loop import fitting
+from sim.loop.effects import LIBRARY, rotate_sensor
+from sim.loop.residual import effective_samples, envelope_trend, ljung_box, missing_peaks
+
+FS = 200.0
+
+
+def ar1(n, rho, seed=0):
+    rng = np.random.default_rng(seed)
+    e = rng.normal(size=n)
+    x = np.zeros(n)
+    for i in range(1, n):
+        x[i] = rho * x[i - 1] + e[i]
+    return x
+
+
+def test_effective_samples_of_white_noise_is_n_and_of_ar1_the_textbook_ratio():
+    n = 20000
+    white = np.random.default_rng(1).normal(size=n)
+    assert effective_samples(white) == pytest.approx(n, rel=0.1)
+    rho = 0.9  # n_eff = n (1 - rho) / (1 + rho) for AR(1)
+    assert effective_samples(ar1(n, rho)) == pytest.approx(n * (1 - rho) / (1 + rho), rel=0.25)
+
+
+def test_ljung_box_accepts_white_noise_and_rejects_autocorrelation():
+    assert ljung_box(np.random.default_rng(2).normal(size=2000))["ljung_box_p"] > 0.01
+    assert ljung_box(ar1(2000, 0.5))["ljung_box_p"] < 1e-6
+
+
+def decay(t, f, amplitude_of_t):
+    return amplitude_of_t * np.sin(2 * math.pi * f * t)
+
+
+def test_envelope_sees_linear_decay_as_growing_decrement_and_exponential_as_constant():
+    t = np.arange(0, 8, 1 / FS)
+    f = 1.2
+    exp_env = np.exp(-0.1 * 2 * math.pi * f * t / (2 * math.pi) * 2 * math.pi * 0.05)
+    exponential = envelope_trend(decay(t, f, np.exp(-0.3 * f * t)), FS, f)
+    coulomb = envelope_trend(decay(t, f, np.clip(1.0 - 0.11 * t, 0.0, None)), FS, f)
+    assert exp_env[0] == 1.0
+    assert exponential["log_decrement_small_amplitude"] == pytest.approx(
+        exponential["log_decrement_large_amplitude"], rel=0.15
+    )
+    assert exponential["log_decrement_large_amplitude"] == pytest.approx(0.3, rel=0.15)
+    assert coulomb["log_decrement_small_amplitude"] > 1.5 * coulomb["log_decrement_large_amplitude"]
+    assert coulomb["frequency_large_amplitude_hz"] == pytest.approx(f, rel=0.03)
+
+
+def test_a_peak_the_model_lacks_is_found_at_its_frequency():
+    t = np.arange(0, 6, 1 / FS)
+    rng = np.random.default_rng(3)
+    model = np.exp(-0.2 * t) * np.sin(2 * math.pi * 1.1 * t)
+    extra = 0.2 * np.exp(-0.1 * t) * np.sin(2 * math.pi * 3.4 * t)
+    peaks = missing_peaks(extra + 0.01 * rng.normal(size=len(t)), model, FS)
+    assert peaks and peaks[0]["frequency_hz"] == pytest.approx(3.4, abs=0.3)
+    assert missing_peaks(0.01 * rng.normal(size=len(t)), model, FS) == []
+
+
+def test_a_pitched_sensor_reads_gravity_on_its_x_axis():
+    g = np.array([[0.0, 0.0, 9.81]])
+    pitched = rotate_sensor(g, 0.0, 0.02, 0.0)
+    assert pitched[0, 0] == pytest.approx(-9.81 * math.sin(0.02))
+    assert pitched[0, 2] == pytest.approx(9.81 * math.cos(0.02))
+    rolled = rotate_sensor(g, 0.03, 0.0, 0.0)
+    assert rolled[0, 1] == pytest.approx(9.81 * math.sin(0.03))
+    assert np.linalg.norm(rotate_sensor(g, 0.1, -0.2, 0.3)) == pytest.approx(9.81)
+
+
+def test_bounded_fit_recovers_parameters_and_its_interval_covers_them():
+    rng = np.random.default_rng(4)
+    t = np.linspace(0, 5, 400)
+    truth = np.array([1.3, 0.4])
+    covered = 0
+    for seed in range(20):
+        noise = np.random.default_rng(seed).normal(0, 0.05, len(t))
+
+        def fun(x, noise=noise):
+            return x[0] * np.exp(-x[1] * t) - (truth[0] * np.exp(-truth[1] * t) + noise)
+
+        fit = fitting.bounded_fit(
+            fun, np.array([1.0, 1.0]), np.zeros(2), np.array([3.0, 2.0]), lambda r: 1.0,
+            step=1e-4, max_nfev=50,
+        )  # fmt: skip
+        assert fit.values == pytest.approx(truth, rel=0.1)
+        covered += all(lo <= v <= hi for v, (lo, hi) in zip(truth, fit.intervals, strict=True))
+    assert covered >= 16  # 95 % intervals: 19 of 20 expected
+    assert rng is not None
+
+
+def test_bounded_fit_respects_bounds():
+    fit = fitting.bounded_fit(
+        lambda x: x - 5.0, np.array([0.5]), np.array([0.0]), np.array([1.0]), lambda r: 1.0
+    )
+    assert fit.values[0] == pytest.approx(1.0)
+
+
+def test_block_bootstrap_interval_excludes_zero_only_for_a_real_improvement():
+    rng = np.random.default_rng(5)
+    before = rng.normal(size=600) ** 2
+    better = fitting.block_bootstrap(before, 0.5 * before, np.ones(600), 50)
+    assert better["improvement"] == pytest.approx(0.5)
+    assert better["improvement_ci95"][0] > 0.3
+    same = fitting.block_bootstrap(before, rng.permutation(before), np.ones(600), 50)
+    lo, hi = same["improvement_ci95"]
+    assert lo < 0 < hi
+
+
+def test_information_criterion_penalises_parameters_that_do_not_help():
+    ic0 = fitting.information_criterion(100.0, 1000, 50.0, 3)
+    assert fitting.information_criterion(100.0, 1000, 50.0, 4) > ic0
+    assert fitting.information_criterion(50.0, 1000, 50.0, 4) < ic0
+
+
+def test_every_library_effect_honours_the_contract():
+    names = set(LIBRARY)
+    assert {
+        "clearance", "coulomb_friction", "quadratic_damping", "tyre_hysteresis", "trapped_air",
+        "structural_mode", "sensor_misalignment", "mass_offset",
+    } <= names  # fmt: skip
+    for effect in LIBRARY.values():
+        d = effect.describe()
+        assert d["changes"] and d["signature"]
+        assert any(p.size for p in effect.parameters)
+        for p in effect.parameters:
+            assert p.low <= p.probe <= p.high
+            assert p.low <= p.plausible[0] < p.plausible[1] <= p.high
+            assert p.low <= p.null <= p.high or not p.size
