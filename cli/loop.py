@@ -6,7 +6,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -23,19 +22,6 @@ err_console = Console(stderr=True, soft_wrap=True)
 def _fail(err: Exception) -> typer.Exit:
     err_console.print(f"[red]error:[/red] {err}")
     return typer.Exit(2)
-
-
-def _clean(value: Any) -> Any:
-    """JSON-safe: NaN and infinities become null, numpy scalars plain numbers."""
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_clean(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, str):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def synth(
@@ -86,6 +72,7 @@ def diagnose(
 ) -> None:
     """Find what the model misses in a measurement, add it, refit, report before and after."""
     from sim.loop.dataset import load_dataset
+    from sim.loop.jobs import json_clean
     from sim.loop.report import run_diagnosis, split_report
 
     try:
@@ -94,9 +81,9 @@ def diagnose(
     except InputError as err:
         raise _fail(err) from err
     public, figures = split_report(report)
-    public = _clean(public)
+    public = json_clean(public)
     if html is not None:
-        _write_html(html, public, _clean(figures))
+        _write_html(html, public, json_clean(figures))
     if as_json:
         typer.echo(json.dumps(public, indent=2))
         return

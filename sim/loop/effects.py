@@ -85,7 +85,7 @@ class Clearance(CandidateEffect):
     name = "clearance"
     changes = (
         "free play of +-gap in the stack's tilt (worn scissor pins and rollers): the tilt "
-        "stiffness is lost inside the gap; smooth dead zone k(x - g tanh(x/g))"
+        "stiffness is lost inside the gap (a dead zone with corners rounded over 0.2 gap)"
     )
     signature = (
         "pitch frequency falls as the amplitude decays (softening at small amplitude); "

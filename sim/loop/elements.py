@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 from sim.model import Accumulator, BodyState, LiftModel
 
+SMOOTHING = 0.2  # corner rounding of the library's dead zone, in gaps
+
 
 def tilt_of(base: BodyState, plat: BodyState) -> tuple[float, float]:
     """Platform pitch relative to the chassis (small-angle, rad) and its rate (rad/s)."""
@@ -88,8 +90,9 @@ class TiltElement(Element):
 
 @dataclass
 class SmoothClearance(TiltElement):
-    """Library: free play +-gap in the tilt: tau = k (x - g tanh(x/g)) - k x, i.e. the stiffness
-    is lost inside the gap (a smooth dead zone) and engages outside it."""
+    """Library: free play +-gap in the tilt, a smooth dead zone: the torque k clip(x, -g, g) that
+    cancels the linear stiffness inside the gap, with the clip's corners rounded over 0.2 g
+    (0.5 k (sqrt((x+g)^2 + e^2) - sqrt((x-g)^2 + e^2)), e = 0.2 g)."""
 
     gap_rad: float = 1e-3
     tilt_stiffness_N_m_per_rad: float = 1e6
@@ -98,7 +101,13 @@ class SmoothClearance(TiltElement):
         g = self.gap_rad
         if g <= 0.0:
             return 0.0
-        return self.tilt_stiffness_N_m_per_rad * g * math.tanh(tilt_rad / g)
+        e2 = (SMOOTHING * g) ** 2
+        x = tilt_rad
+        return (
+            self.tilt_stiffness_N_m_per_rad
+            * 0.5
+            * (math.sqrt((x + g) ** 2 + e2) - math.sqrt((x - g) ** 2 + e2))
+        )
 
 
 @dataclass

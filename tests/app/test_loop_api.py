@@ -1,0 +1,80 @@
+"""Measured-data routes: dataset check, diagnosis submit/read, stored with inputs and report."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from importlib import resources
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.api.main import create_app
+from app.settings import Settings
+from app.store import queue
+from app.store.db import transaction
+from tests.app.conftest import Store
+
+MEASURED = Path(str(resources.files("sim").joinpath("data", "measured")))
+
+
+def files(stem: str, csv_text: str | None = None) -> dict:
+    meta = (MEASURED / f"{stem}.json").read_bytes()
+    csv_bytes = (
+        csv_text.encode() if csv_text is not None else (MEASURED / f"{stem}.csv").read_bytes()
+    )
+    return {
+        "metadata": (f"{stem}.json", meta, "application/json"),
+        "channels": (f"{stem}.csv", csv_bytes, "text/csv"),
+    }
+
+
+@pytest.fixture
+def client(store: Store, tmp_path: Path) -> Iterator[TestClient]:
+    settings = Settings(database_url=store.url, frontend_dir=tmp_path / "none")
+    with TestClient(create_app(settings)) as c:
+        yield c
+
+
+def test_check_accepts_table6_and_names_the_bad_cell(client: TestClient):
+    ok = client.post("/api/datasets/check", files=files("table6_cg"))
+    assert ok.status_code == 200
+    assert ok.json()["kind"] == "cg_table" and ok.json()["rows"] == 4
+    text = (MEASURED / "table6_cg.csv").read_text().replace("0.623", "abc")
+    bad = client.post("/api/datasets/check", files=files("table6_cg", text))
+    assert bad.status_code == 422
+    detail = bad.json()["detail"][0]
+    assert detail["field"] == "table6_cg.csv:row 3:z_m" and "not a number" in detail["msg"]
+
+
+def test_a_diagnosis_is_a_stored_job_whose_result_is_the_report(client: TestClient, store: Store):
+    created = client.post("/api/diagnoses", files=files("table6_cg"))
+    assert created.status_code == 201
+    out = created.json()
+    assert out["status"] == "queued" and out["dataset"]["kind"] == "cg_table"
+    with transaction(store.sessions, write=True) as s:
+        job = queue.claim(s, "test-worker")
+    assert job is not None and job.kind == "diagnose"
+    assert job.spec["dataset"]["metadata"]["kind"] == "cg_table"  # stored with its inputs
+    assert "0.468" in job.spec["dataset"]["csv"]
+    report = {"verdict": "no_missing_effect", "baseline": {}, "candidates": [], "selected": []}
+    with transaction(store.sessions, write=True) as s:
+        queue.finish(
+            s, job, {"success": True, "message": "ok", "verdict": "no_missing_effect",
+                     "report": report, "figures": [{"data": [], "layout": {}}]},
+        )  # fmt: skip
+    done = client.get(f"/api/diagnoses/{out['id']}").json()
+    assert done["status"] == "done" and done["verdict"] == "no_missing_effect"
+    assert done["report"]["selected"] == [] and done["figures"] == [{"data": [], "layout": {}}]
+    again = client.post("/api/diagnoses", files=files("table6_cg")).json()
+    assert again["status"] == "done" and again["reused"] is True  # same data, same code
+
+
+def test_modal_summaries_are_checked_but_not_diagnosed(client: TestClient):
+    assert client.post("/api/datasets/check", files=files("thesis_modal")).status_code == 200
+    refused = client.post("/api/diagnoses", files=files("thesis_modal"))
+    assert refused.status_code == 422 and refused.json()["detail"][0]["field"] == "kind"
+
+
+def test_unknown_diagnosis_is_404(client: TestClient):
+    assert client.get("/api/diagnoses/999").status_code == 404

@@ -1,0 +1,78 @@
+"""The loop end to end on synthetic curb data (issue 6, done-when 1-3 at reduced seed counts).
+
+Each case synthesizes a dataset with `scissorlift synth` (finer step, higher-fidelity effect,
+perturbed parameters, sensor chain) and diagnoses it with `scissorlift diagnose --json`; only
+these tests read truth.json. benchmarks/diagnosis.py runs the full 10 seeds.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from cli.main import app
+
+pytestmark = pytest.mark.slow
+runner = CliRunner()
+TOP_KEYS = {"verdict", "baseline", "candidates", "selected", "after", "heldout"}
+
+
+def diagnose_synthetic(tmp: Path, effect: str, seed: int, *extra: str) -> tuple[dict, dict]:
+    out = tmp / f"{effect}_{seed}"
+    made = runner.invoke(
+        app, ["synth", "--test", "curb", "--effect", effect, "--seed", str(seed),
+              "--out", str(out), "--duration", "5", *extra],
+    )  # fmt: skip
+    assert made.exit_code == 0, made.output
+    dataset = Path(made.output.strip().splitlines()[-1])
+    assert "truth" not in dataset.read_text() and effect not in dataset.read_text()
+    result = runner.invoke(app, ["diagnose", str(dataset), "--json"])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output[result.output.index("{") :])
+    return report, json.loads((out / "truth.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("loop")
+
+
+def test_interface_and_a_clearance_is_found_with_its_size(tmp: Path):
+    report, truth = diagnose_synthetic(tmp, "clearance", 7)
+    assert set(report) == TOP_KEYS
+    assert set(report["baseline"]) == {"error", "metrics"} == set(report["after"])
+    assert set(report["heldout"]) == {"before", "after"}
+    for c in report["candidates"]:
+        assert set(c) == {"effect", "score", "parameters", "intervals"}
+    assert report["verdict"] == "effect_found"
+    assert report["candidates"][0]["effect"] == "clearance"
+    selected = report["selected"][0]
+    assert set(selected) == {"effect", "parameters", "intervals"}
+    assert selected["effect"] == "clearance"
+    assert report["heldout"]["after"]["improvement_ci95"][0] > 0.0
+    lo, hi = selected["intervals"]["gap_rad"]
+    true_gap = truth["effects"][0]["parameters"]["gap_rad"]
+    assert lo <= true_gap <= hi, (lo, true_gap, hi)
+
+
+def test_no_effect_is_invented_in_clean_data(tmp: Path):
+    report, _truth = diagnose_synthetic(tmp, "none", 3)
+    assert report["selected"] == []
+    assert report["verdict"] == "no_missing_effect"
+
+
+def test_a_stiffness_error_is_fixed_by_recalibration_not_blamed_on_physics(tmp: Path):
+    report, truth = diagnose_synthetic(tmp, "none", 4, "--stiffness-error", "0.07")
+    assert report["selected"] == []
+    recal = report["baseline"]["metrics"]["recalibration"]["parameters"]
+    true_factor = truth["parameter_factors"]["stiffness_ratio"]
+    assert recal["stiffness_ratio_factor"] == pytest.approx(true_factor, rel=0.04)
+
+
+def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):
+    report, _truth = diagnose_synthetic(tmp, "time_delay", 5)
+    assert report["selected"] == []
+    assert report["verdict"] == "unexplained_residual"
