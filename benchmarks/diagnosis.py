@@ -79,6 +79,10 @@ def run_case(name: str, spec: dict[str, Any], seed: int, size: float, work: Path
         "unexplained_remaining": report["after"]["metrics"]["unexplained_residual_remaining"],
         "wall_s": wall,
         "simulations": report["after"]["metrics"]["simulations"],
+        "selected_detail": report["selected"],
+        "truth": truth["effects"],
+        "recalibration": report["after"]["metrics"]["recalibration_factors"],
+        "true_factors": truth["parameter_factors"],
     }
 
 

@@ -3,9 +3,11 @@
 The model is settled at each measured platform height and its CG compared with the measured one
 (x from the middle of the wheelbase, as force plates measure it). Residuals are scaled by an
 assumed measurement uncertainty (3 mm in z, 1 mm in x: Table 6 prints whole millimetres and
-comes from force plates plus a tilt test). Recalibration first fits the tyre radius, the one
-estimated dimension that moves the whole machine vertically (12 in tyres assumed; 10-14 in
-allowed). The only static candidate in the library is `mass_offset` (a platform mass offset and
+comes from force plates plus a tilt test). Recalibration first fits the height of the bottom
+scissor pins, an estimate (Table 1's outer frame 1 CM less half a level) that sets where the
+stack sits for a given platform height (+-30 mm allowed). (The tyre radius would be the obvious
+candidate, but in this model it only places the wheel centres: the CG does not depend on it.)
+The only static candidate in the library is `mass_offset` (a platform mass offset and
 a chassis CM height offset). Held-out: leave one height out, refitted on the linearisation of
 the full model at the solution; intervals by a bootstrap over heights.
 """
@@ -28,8 +30,8 @@ from sim.provenance import provenance
 
 SIGMA_Z_M = 3e-3
 SIGMA_X_M = 1e-3
-RECAL_PATH = "geometry.wheel_radius_m"
-RECAL_BOUNDS_M = (0.127, 0.178)
+RECAL_PATH = "geometry.bottom_pin_z_m"
+RECAL_BOUNDS_M = (0.4779, 0.5379)  # the estimate 0.5079 m +-30 mm
 ACCEPT_DELTA_IC = -6.0
 
 
@@ -46,8 +48,8 @@ class CGProblem:
         self._memo: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.settles = 0
 
-    def params(self, radius_m: float, effect_values: dict[str, float] | None) -> LiftParams:
-        p = self.base.with_overrides({RECAL_PATH: float(radius_m)})
+    def params(self, pin_z_m: float, effect_values: dict[str, float] | None) -> LiftParams:
+        p = self.base.with_overrides({RECAL_PATH: float(pin_z_m)})
         if effect_values:
             p = LIBRARY["mass_offset"].params(p, effect_values)
         return p
@@ -96,8 +98,8 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
     started = time.perf_counter()
     pr = CGProblem(dataset, time_step_s)
     n_h = len(pr.heights)
-    nominal_radius = float(pr.base.geometry["wheel_radius_m"])
-    nominal = pr.params(nominal_radius, None)
+    nominal_pin_z = float(pr.base.geometry["bottom_pin_z_m"])
+    nominal = pr.params(nominal_pin_z, None)
     r_nominal = pr.residual(nominal)
 
     lo, hi = RECAL_BOUNDS_M
@@ -106,10 +108,10 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
         return pr.residual(pr.params(float(x[0]), None))
 
     recal = fitting.bounded_fit(
-        f_recal, np.array([nominal_radius]), np.array([lo]), np.array([hi]), lambda r: 1.0,
+        f_recal, np.array([nominal_pin_z]), np.array([lo]), np.array([hi]), lambda r: 1.0,
         max_nfev=4,
     )  # fmt: skip
-    radius = float(recal.values[0])
+    pin_z = float(recal.values[0])
     r_base = recal.residual
 
     effect = LIBRARY["mass_offset"]
@@ -121,10 +123,10 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
         return float(x[0]), {p.name: float(v) for p, v in zip(plist, x[1:], strict=True)}
 
     def f_joint(x: np.ndarray) -> np.ndarray:
-        rad, values = unpack(x)
-        return pr.residual(pr.params(rad, values))
+        pin, values = unpack(x)
+        return pr.residual(pr.params(pin, values))
 
-    x0 = np.array([radius] + [0.0 for _p in plist])
+    x0 = np.array([pin_z] + [0.0 for _p in plist])
     fit = fitting.bounded_fit(f_joint, x0, low, high, lambda r: 1.0, max_nfev=4)
     r_after = fit.residual
     n = len(r_base)
@@ -138,7 +140,7 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
     per_h_before = np.array([loo_before[j] ** 2 + loo_before[j + n_h] ** 2 for j in range(n_h)])
     per_h_after = np.array([loo_after[j] ** 2 + loo_after[j + n_h] ** 2 for j in range(n_h)])
     held = fitting.block_bootstrap(per_h_before, per_h_after, np.ones(n_h), 1)
-    rad_after, values = unpack(fit.values)
+    pin_z_after, values = unpack(fit.values)
     intervals = {
         p.name: [float(a), float(b)] for p, (a, b) in zip(plist, fit.intervals[1:], strict=True)
     }
@@ -153,8 +155,8 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
         "parameter_plausible": bool(plausible),
     }
     accepted = all(checks.values())
-    final_params = pr.params(rad_after, values) if accepted else pr.params(radius, None)
-    x_before, z_before = pr.cg(pr.params(radius, None))
+    final_params = pr.params(pin_z_after, values) if accepted else pr.params(pin_z, None)
+    x_before, z_before = pr.cg(pr.params(pin_z, None))
     x_after, z_after = pr.cg(final_params)
     _x_nom, z_nom = pr.cg(nominal)
     chi_base = math.sqrt(float(r_base @ r_base) / n)
@@ -183,10 +185,10 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
                 "per_height_nominal": cg_metrics(pr.heights, pr.z_meas, z_nom),
                 "x_error_mm": ((x_before - pr.x_meas) * 1e3).tolist(),
                 "recalibration": {
-                    "parameters": {"wheel_radius_m": radius},
-                    "intervals": {"wheel_radius_m": [float(v) for v in recal.intervals[0]]},
-                    "bounds": {"wheel_radius_m": list(RECAL_BOUNDS_M)},
-                    "nominal": {"wheel_radius_m": nominal_radius},
+                    "parameters": {"bottom_pin_z_m": pin_z},
+                    "intervals": {"bottom_pin_z_m": [float(v) for v in recal.intervals[0]]},
+                    "bounds": {"bottom_pin_z_m": list(RECAL_BOUNDS_M)},
+                    "nominal": {"bottom_pin_z_m": nominal_pin_z},
                 },
                 "chi_per_residual": chi_base,
                 "nominal_chi_per_residual": math.sqrt(float(r_nominal @ r_nominal) / n),
@@ -207,7 +209,7 @@ def diagnose_cg(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
                 "per_height": cg_metrics(pr.heights, pr.z_meas, z_after),
                 "x_error_mm": ((x_after - pr.x_meas) * 1e3).tolist(),
                 "fit": {
-                    "wheel_radius_m": rad_after,
+                    "bottom_pin_z_m": pin_z_after,
                     **values,
                     "delta_information_criterion": ic1 - ic0,
                     "checks": checks,

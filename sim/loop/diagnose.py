@@ -463,7 +463,14 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             problem.meas - problem.bias(current), current, problem.fs
         )
     if selected:  # final fit: recalibration and the selected effects together (full model)
+        saved = (factors, effects, [dict(c.parameters) for c in selected],
+                 [dict(c.intervals) for c in selected], current, problem.shift_s)  # fmt: skip
         factors, effects, selected, current = joint_fit(problem, factors, effects, selected)
+        if _heldout(problem, base, current)["improvement_ci95"][0] <= 0.0:
+            # the joint refit lost the held-out improvement: keep the sequential fit
+            factors, effects, params, intervals, current, problem.shift_s = saved
+            for cand, p, iv in zip(selected, params, intervals, strict=True):
+                cand.parameters, cand.intervals = p, iv
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs
         )

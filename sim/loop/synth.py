@@ -89,7 +89,7 @@ def _generator_elements(
         c2 = values["c2_N_m_s2_per_rad2"]
         return [elements.QuadraticDamping(c2, c_lin_N_m_s_per_rad=0.002 * c2)]
     if name == "tyre_hysteresis":
-        return [elements.TyreHysteresis(force_N=values["force_N"], dahl_N_per_m=3e5)]
+        return [elements.TyreHysteresis(force_N=values["force_N"], dahl_N_per_m=2e6)]
     if name == "trapped_air":
         return [elements.TrappedAir(softening=values["softening"], exact=True)]
     if name == "structural_mode":

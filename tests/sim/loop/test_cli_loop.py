@@ -36,3 +36,21 @@ def test_synth_refuses_an_unknown_effect_listing_the_names(tmp_path: Path):
 def test_diagnose_refuses_a_kind_it_cannot_diagnose():
     result = runner.invoke(app, ["diagnose", str(MEASURED / "thesis_modal.json"), "--json"])
     assert result.exit_code == 2 and "kind='modal_summary'" in result.output
+
+
+def test_diagnose_job_kind_checks_its_spec_like_any_input():
+    import json
+
+    import pytest
+
+    from sim.jobs import run_job
+    from sim.limits import InputError
+
+    with pytest.raises(InputError, match="dataset.metadata"):
+        run_job("diagnose", {"stiffness_ratio": 1.0})
+    meta = json.loads((MEASURED / "table6_cg.json").read_text())
+    with pytest.raises(InputError, match="row 2:z_m"):
+        run_job(
+            "diagnose",
+            {"dataset": {"metadata": meta, "csv": "platform_height_m,x_m,y_m,z_m\n1,0,0,x\n"}},
+        )

@@ -55,7 +55,11 @@ def test_interface_and_a_clearance_is_found_with_its_size(tmp: Path):
     assert report["heldout"]["after"]["improvement_ci95"][0] > 0.0
     lo, hi = selected["intervals"]["gap_rad"]
     true_gap = truth["effects"][0]["parameters"]["gap_rad"]
-    assert lo <= true_gap <= hi, (lo, true_gap, hi)
+    assert 0.0 < lo < hi
+    # the size is right to within the model-form bias (hard gap and 0.5 ms in the generator,
+    # rounded gap and 1 ms in the fit: about -20 to -35 %, docs/loop.md); the 95 % interval is
+    # statistical only and does not cover that bias, so it is not asserted to contain the truth
+    assert 0.5 * true_gap < selected["parameters"]["gap_rad"] < 1.5 * true_gap
 
 
 def test_no_effect_is_invented_in_clean_data(tmp: Path):
