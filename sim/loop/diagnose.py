@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from sim import analysis
 from sim.limits import InputError
 from sim.loop import fitting
 from sim.loop.dataset import Dataset
@@ -238,8 +239,10 @@ def recalibrate(problem: ResponseProblem, effects: Effects, max_nfev: int = 4) -
         pred = problem.predict(tuple(float(v) for v in x), effects)
         return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
 
+    start = np.ones(len(low))
+    start[0] = _stiffness_start(problem, effects, low[0], high[0])
     fit = fitting.bounded_fit(
-        fun, np.ones(len(low)), low, high, problem.n_eff_ratio, step=0.03, max_nfev=max_nfev
+        fun, start, low, high, problem.n_eff_ratio, step=0.03, max_nfev=max_nfev
     )
     names = [n for n, _p, _lo, _hi in RECALIBRATION]
     return {
@@ -251,6 +254,25 @@ def recalibrate(problem: ResponseProblem, effects: Effects, max_nfev: int = 4) -
         "bounds": {n: [lo, hi] for n, _p, lo, hi in RECALIBRATION},
         "evaluations": fit.evaluations,
     }
+
+
+def _stiffness_start(problem: ResponseProblem, effects: Effects, low: float, high: float) -> float:
+    """Start the stiffness-ratio factor where the model's pitch frequency matches the measured
+    one (f ~ factor^beta, beta from one extra simulation at 1.1): the residual of an oscillation
+    whose phase drifts is not convex in its frequency, so least squares from 1.0 can stall."""
+    band_hz = (0.4, 3.0)
+
+    def pitch(accel: np.ndarray) -> float:
+        return analysis.dominant_frequency(accel[:, 0], problem.fs, band_hz)
+
+    others = (1.0,) * (len(RECALIBRATION) - 1)
+    f_meas = pitch(problem.meas)
+    f_1 = pitch(problem.predict((1.0, *others), effects).accel)
+    f_2 = pitch(problem.predict((1.1, *others), effects).accel)
+    if not all(math.isfinite(f) and f > 0 for f in (f_meas, f_1, f_2)) or abs(f_2 - f_1) < 1e-4:
+        return 1.0
+    beta = math.log(f_2 / f_1) / math.log(1.1)
+    return float(np.clip((f_meas / f_1) ** (1.0 / beta), low, high))
 
 
 def _failed(problem: ResponseProblem) -> np.ndarray:
@@ -455,7 +477,9 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         accepted = [(c, a) for c, a in fitted if all(c.checks.values())]
         if not accepted:
             break
-        best, after = min(accepted, key=lambda ca: ca[0].delta_ic)
+        # among the accepted, the one that predicts the held-out blocks best (the information
+        # criterion is dominated by the model's own discrepancy here and ranks less reliably)
+        best, after = max(accepted, key=lambda ca: ca[0].heldout["improvement"])
         selected.append(best)
         effects = (*effects, (best.effect, tuple(best.parameters.values())))
         current = after
