@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 
-from sim import analysis
 from sim.limits import InputError
 from sim.loop import fitting
 from sim.loop.dataset import Dataset
@@ -51,6 +50,7 @@ RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal v
     ("wheel_stiffness_factor", "contacts.1.k_N_per_m_pow_e", 0.7, 1.4),
 )
 NUISANCE = 3  # per-channel sensor bias
+STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
 
 Effects = tuple[tuple[str, tuple[float, ...]], ...]
 
@@ -257,22 +257,22 @@ def recalibrate(problem: ResponseProblem, effects: Effects, max_nfev: int = 4) -
 
 
 def _stiffness_start(problem: ResponseProblem, effects: Effects, low: float, high: float) -> float:
-    """Start the stiffness-ratio factor where the model's pitch frequency matches the measured
-    one (f ~ factor^beta, beta from one extra simulation at 1.1): the residual of an oscillation
-    whose phase drifts is not convex in its frequency, so least squares from 1.0 can stall."""
-    band_hz = (0.4, 3.0)
-
-    def pitch(accel: np.ndarray) -> float:
-        return analysis.dominant_frequency(accel[:, 0], problem.fs, band_hz)
-
+    """Start the stiffness-ratio factor at the best of a coarse grid (by the fitted residual):
+    the residual of an oscillation whose phase drifts is not convex in its frequency, so least
+    squares from 1.0 can stall in the wrong basin (it did on a 7 % stiffness error)."""
     others = (1.0,) * (len(RECALIBRATION) - 1)
-    f_meas = pitch(problem.meas)
-    f_1 = pitch(problem.predict((1.0, *others), effects).accel)
-    f_2 = pitch(problem.predict((1.1, *others), effects).accel)
-    if not all(math.isfinite(f) and f > 0 for f in (f_meas, f_1, f_2)) or abs(f_2 - f_1) < 1e-4:
-        return 1.0
-    beta = math.log(f_2 / f_1) / math.log(1.1)
-    return float(np.clip((f_meas / f_1) ** (1.0 / beta), low, high))
+    best, best_cost = 1.0, math.inf
+    for factor in STIFFNESS_GRID:
+        if not low <= factor <= high:
+            continue
+        pred = problem.predict((factor, *others), effects)
+        if not pred.success:
+            continue
+        r = problem.residual(pred.accel, problem.fit_mask)
+        cost = float(np.dot(r, r))
+        if cost < best_cost:
+            best, best_cost = factor, cost
+    return best
 
 
 def _failed(problem: ResponseProblem) -> np.ndarray:
