@@ -163,6 +163,10 @@ except ImportError:  # pragma: no cover - during development of the service
 if register is not None:
     register(app)
 
+from cli.scenarios import register as register_scenarios  # noqa: E402
+
+register_scenarios(app)
+
 
 if __name__ == "__main__":  # pragma: no cover
     app()

@@ -28,7 +28,8 @@ def _zero_velocities(model: LiftModel) -> None:
         p.resetJointState(model.scissor_id, j, pos, 0.0)
 
 
-def _set_damping(model: LiftModel, value: float) -> None:
+def set_damping(model: LiftModel, value: float) -> None:
+    """Velocity damping (1/s) on every body; settling only, never in a measured run."""
     for body in (model.base_id, model.scissor_id):
         model.p.changeDynamics(body, -1, linearDamping=value, angularDamping=value)
 
@@ -46,14 +47,14 @@ def settle(
 ) -> None:
     """Run with temporary velocity damping for at least `duration_s`, then until the kinetic
     energy falls below `ke_tol_j` (at most 4x longer)."""
-    _set_damping(model, damping)
+    set_damping(model, damping)
     steps = int(round(duration_s / model.dt))
     check = max(1, int(0.1 / model.dt))
     for i in range(4 * steps):
         model.step()
         if i >= steps and i % check == 0 and model.kinetic_energy() < ke_tol_j:
             break
-    _set_damping(model, 0.0)
+    set_damping(model, 0.0)
 
 
 def settled_lift(

@@ -23,6 +23,7 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pybullet
@@ -400,6 +401,13 @@ class LiftModel:
             local = mul_t(quat_matrix(self._inertia_frame(name, self.act_axis_local)), local)
         return local
 
+    def platform_point_local(self, x_m: float, y_m: float, above_floor_m: float) -> Vec:
+        """A platform-fixed point given by its assembly-time world x, y and its height above the
+        platform floor, in the platform's frame (for ExternalLoad.point_on_platform_m)."""
+        return self._local_from_world(
+            "main_platform_and_extension", (x_m, y_m, self.floor_z_build + above_floor_m)
+        )
+
     def _prepare_forces(self) -> None:
         """Body-fixed points of every force element, relative to the CMs, at assembly."""
         g = self.params.geometry
@@ -413,6 +421,8 @@ class LiftModel:
         ]
         self.wheel_radius = r_w
         self.wheel_law = self.params.contact_law(1)
+        self.stick_k = self.params.road_stick_stiffness or 0.0
+        self.stick_anchor: list[Vec | None] = [None, None, None, None]
         self.ppd_law = self.params.contact_law(3)
         self.roller_base_law = self.params.contact_law(4)
         self.roller_platform_law = self.params.contact_law(5)
@@ -451,6 +461,7 @@ class LiftModel:
         px, pz = piv["rt4"]
         self.platform_pin_local = self._local_from_world(plat, (px, 0.0, pz))
         floor = pz + self.kin.floor_offset
+        self.floor_z_build = floor
         self.floor_local = self._local_from_world(plat, (px, 0.0, floor))
         self.stop_z_base = (
             self.kin.height_for_theta(self.kin.theta0) - self.kin.floor_offset - base_cm[2]
@@ -629,8 +640,15 @@ class LiftModel:
             )
             wf[i] = fn
             vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
-            ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
+            if self.stick_k > 0.0:
+                ft = self._stick_friction(i, pt, vt, n, fn, law.mu_static)
+            else:
+                ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
             acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
+        if self.stick_k > 0.0:
+            for i in range(4):
+                if wf[i] == 0.0:
+                    self.stick_anchor[i] = None
 
     def _ppd(self, base: BodyState, acc: Accumulator) -> None:
         law = self.ppd_law
@@ -655,6 +673,29 @@ class LiftModel:
             v[1] + w[2] * rel[0] - w[0] * rel[2],
             v[2] + w[0] * rel[1] - w[1] * rel[0],
         )
+
+    def _stick_friction(self, i: int, pt: Vec, vt: Vec, n: Vec, fn: float, mu: float) -> Vec:
+        """Elastic stiction (a bristle anchored where the tyre first touched): F_t = -k u - c v_t,
+        |F_t| <= mu N; past the limit the anchor slides with the tyre (Dahl-type stick-slip)."""
+        k = self.stick_k
+        c = 2.0 * 0.7 * math.sqrt(k * self.m_wheel[0]) if self.m_wheel else 0.0
+        anchor = self.stick_anchor[i]
+        if anchor is None:
+            anchor = pt
+        u = (pt[0] - anchor[0], pt[1] - anchor[1], pt[2] - anchor[2])
+        un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2]
+        u = (u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2])
+        c_eff = c / (1.0 + c * self.dtm_wheel)
+        f = tuple(-k * u[j] - c_eff * vt[j] for j in range(3))
+        mag = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        limit = mu * fn
+        if mag > limit > 0.0:  # slip: cap the force and drag the anchor to match it
+            s = limit / mag
+            f = (f[0] * s, f[1] * s, f[2] * s)
+            ue = tuple(-f[j] / k for j in range(3))
+            anchor = (pt[0] - ue[0], pt[1] - ue[1], pt[2] - ue[2])
+        self.stick_anchor[i] = anchor
+        return f  # type: ignore[return-value]
 
     def _friction(self, vt: Vec, fn: float, mu_s: float, mu_d: float, stop: float) -> Vec:
         speed = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
@@ -776,6 +817,35 @@ class LiftModel:
         acc_b.add((-f[0], -f[1], -f[2]), pp, base.c)
 
     # ------------------------------------------------------------------ queries
+    def snapshot(self) -> dict[str, Any]:
+        """The whole state (PyBullet's and ours) for `restore`: one settled lift serves many runs
+        of a threshold search. Bit-identical continuation is tested."""
+        return {
+            "bullet": self.p.saveState(),
+            "t": self.t,
+            "piston": self.piston,
+            "piston_rate": self.piston_rate,
+            "gravity": self.gravity,
+            "last_wheel_forces": list(self.last_wheel_forces),
+            "last_ext_force": self.last_ext_force,
+            "stick_anchor": list(self.stick_anchor),
+            "ppd_points_local": list(self.ppd_points_local),
+            "n_loads": len(self.external_loads),
+        }
+
+    def restore(self, snap: dict[str, Any]) -> None:
+        self.p.restoreState(stateId=snap["bullet"])
+        self.t = snap["t"]
+        self.piston = snap["piston"]
+        self.piston_rate = snap["piston_rate"]
+        self.set_gravity(snap["gravity"])
+        self.last_wheel_forces = list(snap["last_wheel_forces"])
+        self.last_ext_force = snap["last_ext_force"]
+        self.stick_anchor = list(snap["stick_anchor"])
+        self.ppd_points_local = list(snap["ppd_points_local"])
+        del self.external_loads[snap["n_loads"] :]
+        self.record = None
+
     def set_gravity(self, g: Vec) -> None:
         self.gravity = g
         self.p.setGravity(*g)

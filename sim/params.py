@@ -84,6 +84,9 @@ def _defaults() -> dict[str, Any]:
         # stop at stowed: platform rests on the folded stack (linear penalty contact)
         "stowed_stop": {"k_N_per_m": 2.0e7, "c_N_s_per_m": 2.0e4},
         "road_friction_override": None,
+        # wheel-road stick spring (N/m per wheel) anchoring each tyre while |F_t| < mu*N: a true
+        # static friction for the tilt table and lateral push, where the velocity-based law creeps
+        "road_stick_stiffness_N_per_m": None,
     }
 
 
@@ -188,6 +191,11 @@ class LiftParams:
     @property
     def friction(self) -> dict[str, float]:
         return self._data["friction"]
+
+    @property
+    def road_stick_stiffness(self) -> float | None:
+        k = self._data.get("road_stick_stiffness_N_per_m")
+        return None if k is None else float(k)
 
     @property
     def stowed_stop(self) -> dict[str, float]:

@@ -54,13 +54,14 @@ class ResponseResult:
 
 
 def ppd_points(params: LiftParams, clearance_m: float) -> list[tuple[float, float, float]]:
-    """Pothole protection device: a bar under each side of the chassis between the wheels,
-    sampled every 5 cm, `clearance_m` above the road (base-local, relative to the base CM)."""
+    """Pothole protection device: a bar under each chassis side rail between the wheels
+    (geometry pothole_guard_half_width_m), sampled every 5 cm, `clearance_m` above the road
+    (base-local, relative to the base CM)."""
     g = params.geometry
     base_cm = params.parts["base"]["cm_m"]
     half = g["wheelbase_m"] / 2 - g["wheel_radius_m"] - 0.05
     xs = np.arange(-half, half + 1e-9, 0.05) + g["wheel_centre_x_m"]
-    y = g["track_m"] / 2 - 0.02
+    y = g["pothole_guard_half_width_m"]
     return [
         (float(x) - base_cm[0], s * y - base_cm[1], clearance_m - base_cm[2])
         for x in xs

@@ -1,0 +1,166 @@
+"""What the five scenarios share: the lift they start from, the tipping margin, the result.
+
+Every scenario starts from the lift at full height (5.8 m) with the rated load (thesis 3.8; fall
+arrest unloaded), settled to static equilibrium with the pseudo-piston re-adjusted so the platform
+is at full height whatever the stiffness ratio.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from sim.limits import STIFFNESS_RATIO, TIME_STEP_S, InputError
+from sim.model import LiftModel, Vec
+from sim.params import LiftParams
+from sim.provenance import provenance
+
+FULL_HEIGHT_M = 5.8
+RESOLUTIONS = ("coarse", "normal", "fine")
+# tyre-road friction for the scenarios that must not slide (tilt table, lateral push): the thesis
+# assigned "a high coefficient of friction" (3.8) without a value; rubber on a rough table ~1.0
+HIGH_ROAD_FRICTION = 1.0
+# tyre tangential stick stiffness per wheel, N/m: solid rubber tyres of this size ~1e6 N/m laterally
+# (the value only has to stop creep: lift-off does not depend on where the lift stands)
+ROAD_STICK_STIFFNESS_N_PER_M = 1.0e6
+
+
+@dataclass
+class ThresholdResult:
+    """A scenario's answer at one stiffness ratio, in the unit it names."""
+
+    scenario: str
+    stiffness_ratio: float
+    threshold: float | None
+    unit: str
+    simulations: int
+    wall_s: float
+    iso16368_rigid: float | None
+    criterion: str
+    success: bool = True
+    message: str = "ok"
+    details: dict[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+    timeseries: dict[str, list[float]] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {
+            "scenario": self.scenario,
+            "stiffness_ratio": self.stiffness_ratio,
+            "threshold": self.threshold,
+            "unit": self.unit,
+            "simulations": self.simulations,
+            "wall_s": round(self.wall_s, 3),
+            "iso16368_rigid": self.iso16368_rigid,
+            "criterion": self.criterion,
+            "success": self.success,
+            "message": self.message,
+            "details": self.details,
+            "provenance": self.provenance,
+        }
+        if self.timeseries is not None:
+            cols = list(self.timeseries)
+            rows = list(zip(*(self.timeseries[c] for c in cols), strict=True))
+            out["timeseries"] = {"columns": cols, "data": [[round(v, 6) for v in r] for r in rows]}
+        return out
+
+
+@dataclass(frozen=True)
+class Options:
+    """Scenario options common to all five (validated); scenario-specific ones stay in `extra`."""
+
+    stiffness_ratio: float
+    time_step_s: float
+    resolution: str
+    overrides: dict[str, Any]
+    extra: dict[str, Any]
+
+    @classmethod
+    def from_spec(cls, spec: dict[str, Any]) -> Options:
+        options = dict(spec.get("options") or {})
+        ratio = STIFFNESS_RATIO.check("stiffness_ratio", float(spec.get("stiffness_ratio", 1.0)))
+        dt = TIME_STEP_S.check("time_step_s", float(options.pop("time_step_s", None) or 1e-3))
+        resolution = options.pop("resolution", None) or "normal"
+        if resolution not in RESOLUTIONS:
+            raise InputError("resolution", resolution, "one of coarse, normal, fine")
+        overrides = dict(options.pop("overrides", None) or {})
+        return cls(ratio, dt, resolution, overrides, options)
+
+    def params(self, loads: bool = True, high_friction: bool = False) -> LiftParams:
+        over: dict[str, Any] = {"stiffness_ratio": self.stiffness_ratio, "loads_on": loads}
+        if high_friction:
+            over["road_friction_override"] = HIGH_ROAD_FRICTION
+            over["road_stick_stiffness_N_per_m"] = ROAD_STICK_STIFFNESS_N_PER_M
+        return LiftParams.default().with_overrides({**over, **self.overrides})
+
+    def scale(self, coarse: float, normal: float, fine: float) -> float:
+        return {"coarse": coarse, "normal": normal, "fine": fine}[self.resolution]
+
+
+@dataclass(frozen=True)
+class TippingAxis:
+    """A ground line the lift tips about: a point on it, its direction, and the horizontal unit
+    normal pointing to the stable side (where the support polygon lies)."""
+
+    point: Vec
+    direction: Vec
+    stable_side: Vec
+
+    def geometry(self, cg: Vec) -> tuple[float, float, float]:
+        """(d, h, R) of the CG: horizontal distance to the axis toward the stable side, height
+        above the axis, and distance from the axis, all in the plane normal to the axis."""
+        c = tuple(cg[i] - self.point[i] for i in range(3))
+        u = self.direction
+        along = sum(c[i] * u[i] for i in range(3))
+        perp = tuple(c[i] - along * u[i] for i in range(3))
+        d = sum(perp[i] * self.stable_side[i] for i in range(3))
+        up = _unit(_cross(self.stable_side, u))
+        if up[2] < 0:
+            up = (-up[0], -up[1], -up[2])
+        h = sum(perp[i] * up[i] for i in range(3))
+        return d, h, math.sqrt(d * d + h * h)
+
+    def height_margin_m(self, cg: Vec) -> float:
+        """How much higher the CG must rise to stand over the axis (R - h), signed: negative once
+        it has passed over (thesis eqs. 1-2 use exactly this rise)."""
+        d, h, r = self.geometry(cg)
+        return math.copysign(r - h, d)
+
+
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _unit(a: Vec) -> Vec:
+    n = math.sqrt(sum(v * v for v in a))
+    return (a[0] / n, a[1] / n, a[2] / n)
+
+
+def axis_through(p1: Vec, p2: Vec, towards: Vec) -> TippingAxis:
+    """The ground axis through p1 and p2 whose stable side contains the point `towards`."""
+    u = _unit((p2[0] - p1[0], p2[1] - p1[1], 0.0))
+    n = (-u[1], u[0], 0.0)
+    if (towards[0] - p1[0]) * n[0] + (towards[1] - p1[1]) * n[1] < 0:
+        n = (-n[0], -n[1], 0.0)
+    return TippingAxis((p1[0], p1[1], p1[2]), u, n)
+
+
+def lift_mass_kg(model: LiftModel, include_loads: bool = True) -> float:
+    parts = model.params.parts
+    return sum(p["mass_kg"] for n, p in parts.items() if include_loads or not n.startswith("load_"))
+
+
+def scenario_provenance(params: LiftParams, options: Options, **conditions: Any) -> dict[str, Any]:
+    merged = {"resolution": options.resolution, **options.extra, **conditions}
+    return provenance(params, options.time_step_s, **merged)
+
+
+class Timer:
+    def __init__(self) -> None:
+        self.start = time.perf_counter()
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.start

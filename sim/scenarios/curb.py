@@ -1,0 +1,130 @@
+"""Direct curb impact (thesis 3.8, 4.4; ISO 16368): both front wheels hit a curb at speed v.
+
+Criterion: passing the tipping point. The lift tips over when its CG passes over the curb edge
+(the line the front wheels pivot on); up to there it can still fall back. Each simulation's
+margin (sim.search): if the CG never passed, the smallest remaining rise R - h of the CG above the
+edge line, m; if it passed, minus the kinetic energy it carried over, as CG height KE/(m g). Both
+shrink to zero at the threshold speed, which Brent's method then finds.
+
+The lift arrives already moving (its wheels are rigid to the base and slide, thesis 3.3; no drive
+force after contact), 5 mm from the curb.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sim import iso16368, terrain
+from sim.assembly import set_travel_speed, settled_lift
+from sim.limits import SPEED_M_PER_S
+from sim.model import LiftModel
+from sim.scenarios.common import (
+    FULL_HEIGHT_M,
+    Options,
+    ThresholdResult,
+    Timer,
+    TippingAxis,
+    lift_mass_kg,
+    scenario_provenance,
+)
+from sim.search import Evaluation, SearchFailed, find_threshold
+
+CURB_HEIGHT_M = 0.10  # estimate; see docs/model.md (the thesis does not give the curb's height)
+APPROACH_GAP_M = 0.005
+RESOLUTION_M_PER_S = {"coarse": 0.05, "normal": 0.005, "fine": 0.0025}
+MAX_DURATION_S = 6.0
+CRITERION = "the CG passes over the curb edge the front wheels pivot on (tipping point passed)"
+
+
+def curb_edge_x(params: object) -> float:
+    g = params.geometry  # type: ignore[attr-defined]
+    return g["wheel_centre_x_m"] + g["wheelbase_m"] / 2 + g["wheel_radius_m"] + APPROACH_GAP_M
+
+
+class CurbRig:
+    """One settled lift before the curb, restored for every speed the search tries."""
+
+    def __init__(self, options: Options, curb_height_m: float):
+        self.params = options.params(loads=True)
+        x_face = curb_edge_x(self.params)
+        road = terrain.curb(x_face, curb_height_m)
+        self.model = settled_lift(self.params, FULL_HEIGHT_M, options.time_step_s, road)
+        self.snap = self.model.snapshot()
+        self.axis = TippingAxis((x_face, 0.0, curb_height_m), (0.0, 1.0, 0.0), (-1.0, 0.0, 0.0))
+
+    def simulate(self, speed_m_per_s: float) -> Evaluation:
+        model, axis = self.model, self.axis
+        model.restore(self.snap)
+        mass, g = lift_mass_kg(model), self.params.gravity
+        set_travel_speed(model, speed_m_per_s)
+        return rock(model, axis, speed_m_per_s, mass * g, MAX_DURATION_S, 0.5)
+
+
+def rock(
+    model: LiftModel, axis: TippingAxis, x: float, weight_n: float, duration_s: float, back_s: float
+) -> Evaluation:
+    """Run until the CG passes over `axis` (tipped: margin = -KE / weight) or has clearly swung
+    back (`back_s` after its closest approach and half-way back): margin = least rise, m."""
+    every = max(1, int(round(0.005 / model.dt)))
+    start = axis.height_margin_m(model.centre_of_gravity())
+    least, t_least = start, model.t
+    t0 = model.t
+    for i in range(1, int(round(duration_s / model.dt)) + 1):
+        model.step()
+        if i % every:
+            continue
+        m = axis.height_margin_m(model.centre_of_gravity())
+        if not math.isfinite(m):
+            return Evaluation(x, float("nan"), False, {"diverged": True})
+        if m < 0.0:
+            ke = model.kinetic_energy()
+            return Evaluation(x, -ke / weight_n, True, {"tipped_after_s": model.t - t0})
+        if m < least:
+            least, t_least = m, model.t
+        if model.t - t_least > back_s and m > least + 0.5 * (start - least):
+            break  # swung back: the dangerous swing is over
+    return Evaluation(x, least, False, {"least_rise_m": least, "at_s": t_least - t0})
+
+
+def run(options: Options) -> ThresholdResult:
+    timer = Timer()
+    params = options.params(loads=True)
+    curb_h = float(options.extra.get("curb_height_m", CURB_HEIGHT_M))
+    rigid = iso16368.curb_tip_over_speed(params, curb_h)
+    resolution = RESOLUTION_M_PER_S[options.resolution]
+    prov = scenario_provenance(params, options, scenario="curb", curb_height_m=curb_h)
+    rig = CurbRig(options, curb_h)
+    try:
+        found = find_threshold(
+            rig.simulate,
+            0.9 * rigid,
+            1.3 * rigid,
+            resolution,
+            0.05,
+            SPEED_M_PER_S.high,
+        )
+    except (SearchFailed, ValueError) as exc:
+        rig.model.close()
+        return ThresholdResult(
+            "curb", options.stiffness_ratio, None, "m/s", 0, timer.elapsed_s, rigid, CRITERION,
+            success=False, message=str(exc), provenance=prov,
+        )  # fmt: skip
+    return ThresholdResult(
+        scenario="curb",
+        stiffness_ratio=options.stiffness_ratio,
+        threshold=round(found.threshold, 5),
+        unit="m/s",
+        simulations=found.simulations,
+        wall_s=timer.elapsed_s,
+        iso16368_rigid=round(rigid, 5),
+        criterion=CRITERION,
+        details={
+            "curb_height_m": curb_h,
+            "stable_at_m_per_s": found.stable_below,
+            "tipped_at_m_per_s": found.tipped_at,
+            "evaluations": [
+                {"speed_m_per_s": e.x, "margin_m": e.margin} for e in found.evaluations
+            ],
+        },
+        provenance=prov,
+    )

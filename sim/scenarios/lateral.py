@@ -1,0 +1,94 @@
+"""Lateral force (thesis 3.8, 4.3): a horizontal -Y force at mid-span of the top guardrail.
+
+Criterion: wheel lift-off. The force is raised until the summed normal force of the +Y wheels
+reaches zero. Beyond lift-off the overturning moment the force must supply only falls (the CG
+moves toward the tipping line as the lift rolls), so under a held force lift-off is rollover.
+
+The force acts at the mid-length of the deck's side rail (main deck plus the deployed extension,
+x = 0.45 m), at the rail top (1.05 m above the floor), on the +Y side, always horizontal. As for
+the tilt table: a quasi-static preload (40% of the rigid ISO force) with settling damping, then a
+slow ramp (5 N/s); the threshold is read from a line through the high-side load just before zero.
+The tyres stick to the floor (friction 1.0 with a stick anchor): the thesis gives no value, and with
+its default 0.04 the lift would slide sideways at ~560 N before tipping at high stiffness ratios.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sim import iso16368
+from sim.assembly import SETTLE_DAMPING, set_damping, settle, settled_lift
+from sim.model import ExternalLoad
+from sim.scenarios.common import (
+    FULL_HEIGHT_M,
+    Options,
+    ThresholdResult,
+    Timer,
+    scenario_provenance,
+)
+from sim.scenarios.tilt import lift_off_value
+
+RAMP_N_PER_S = {"coarse": 25.0, "normal": 5.0, "fine": 2.5}
+PRELOAD_FRACTION = 0.4
+MAX_FORCE_N = 3000.0
+CRITERION = (
+    "high-side (+Y) wheels' summed normal force reaches zero under the held lateral force "
+    "(lift-off; past it the required force falls, so the lift rolls over)"
+)
+
+
+def force_point(params: object) -> tuple[float, float, float]:
+    """(x, y, height above the floor) of the push: side top rail, mid-span, +Y side."""
+    g = params.geometry  # type: ignore[attr-defined]
+    x = 0.5 * (g["platform_rear_end_x_m"] + g["platform_front_end_x_m"])
+    return (x, g["platform_half_width_m"], g["guardrail_top_above_floor_m"])
+
+
+def run(options: Options) -> ThresholdResult:
+    timer = Timer()
+    params = options.params(loads=True, high_friction=True)
+    x, y, above = force_point(params)
+    rigid_n = iso16368.lateral_overturning_n(params, above)
+    rate = float(options.extra.get("ramp_n_per_s", RAMP_N_PER_S[options.resolution]))
+    model = settled_lift(params, FULL_HEIGHT_M, options.time_step_s)
+    state = {"force": 0.0}
+    model.external_loads.append(
+        ExternalLoad(model.platform_point_local(x, y, above), lambda t: (0.0, -state["force"], 0.0))
+    )
+    preload = PRELOAD_FRACTION * rigid_n
+    set_damping(model, SETTLE_DAMPING)
+    steps = int(round(2.0 / model.dt))
+    for i in range(1, steps + 1):
+        state["force"] = preload * i / steps
+        model.step()
+    settle(model, 1.0)
+    samples: list[tuple[float, float]] = []
+    every = max(1, int(round(0.01 / model.dt)))
+    i = 0
+    while state["force"] < MAX_FORCE_N:
+        state["force"] += rate * model.dt
+        model.step()
+        i += 1
+        if i % every:
+            continue
+        wf = model.last_wheel_forces
+        samples.append((state["force"], wf[0] + wf[2]))
+        if samples[-1][1] <= 0.0:
+            break
+    model.close()
+    force = lift_off_value(samples, 20.0)  # the last 20 N before lift-off
+    ok = math.isfinite(force)
+    return ThresholdResult(
+        scenario="lateral",
+        stiffness_ratio=options.stiffness_ratio,
+        threshold=round(force, 2) if ok else None,
+        unit="N",
+        simulations=1,
+        wall_s=timer.elapsed_s,
+        iso16368_rigid=round(rigid_n, 2),
+        criterion=CRITERION,
+        success=ok,
+        message="ok" if ok else f"no lift-off up to {MAX_FORCE_N} N",
+        details={"ramp_n_per_s": rate, "preload_n": round(preload, 2), "force_point_m": [x, y]},
+        provenance=scenario_provenance(params, options, scenario="lateral", ramp_n_per_s=rate),
+    )

@@ -1,0 +1,242 @@
+"""The five tip-over scenarios: the job contract, physics checks, and the thesis's Chapter 4.
+
+Thesis comparisons the model does not meet are strict xfails with the reason (docs/model.md,
+"Chapter 4 reproduced"): they fail the suite if the model starts meeting them unnoticed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from sim.limits import InputError
+from sim.scenarios import run_threshold
+from sim.scenarios.common import Options
+
+pytestmark = pytest.mark.slow
+
+THESIS = {
+    "tilt": {0.2: 6.55, 1.0: 7.21, 10.0: 7.39},
+    "lateral": {0.2: 416.0, 1.0: 518.0, 10.0: 574.0},
+    "curb": {1.0: 1.60, 10.0: 1.72},
+    "pothole": {0.2: 21.0, 10.0: 28.5},
+}
+TOLERANCE = {"tilt": 0.03, "lateral": 0.05, "curb": 0.05, "pothole": 0.07}
+
+
+_RESULTS: dict[str, dict] = {}
+
+
+def threshold(scenario: str, ratio: float, **options: object) -> dict:
+    """One threshold, computed once per test session for the same inputs."""
+    spec = {"scenario": scenario, "stiffness_ratio": ratio, "options": options}
+    key = json.dumps(spec, sort_keys=True)
+    if key not in _RESULTS:
+        _RESULTS[key] = run_threshold(spec)
+    return _RESULTS[key]
+
+
+# --------------------------------------------------------------------------- contract and input
+def test_result_carries_the_contract_and_its_provenance() -> None:
+    r = threshold("tilt", 1.0, resolution="coarse")
+    assert set(r) >= {
+        "scenario", "stiffness_ratio", "threshold", "unit", "simulations", "wall_s",
+        "iso16368_rigid", "success", "message", "provenance", "criterion",
+    }  # fmt: skip
+    assert r["success"] and r["unit"] == "deg" and r["simulations"] == 1
+    prov = r["provenance"]
+    assert prov["time_step_s"] == 1e-3 and prov["params_hash"] and "pybullet" in prov["engine"]
+    assert prov["params"]["stiffness_ratio"] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("spec", "field"),
+    [
+        ({"scenario": "wobble", "stiffness_ratio": 1.0}, "scenario"),
+        ({"scenario": "tilt", "stiffness_ratio": 50.0}, "stiffness_ratio"),
+        (
+            {"scenario": "tilt", "stiffness_ratio": 1.0, "options": {"resolution": "x"}},
+            "resolution",
+        ),
+        (
+            {"scenario": "tilt", "stiffness_ratio": 1.0, "options": {"time_step_s": 0.01}},
+            "time_step_s",
+        ),
+        (
+            {"scenario": "fall-arrest", "stiffness_ratio": 1.0, "options": {"drop_height_m": 2}},
+            "drop_height_m",
+        ),
+    ],
+)
+def test_bad_input_names_the_field(spec: dict, field: str) -> None:
+    with pytest.raises(InputError) as err:
+        run_threshold(spec)
+    assert err.value.field == field
+
+
+# --------------------------------------------------------------------------- tilt
+def test_tilt_threshold_does_not_depend_on_the_ramp_rate() -> None:
+    slow = threshold("tilt", 1.0)["threshold"]  # 0.2 deg/s, the thesis's rate
+    fast = threshold("tilt", 1.0, ramp_deg_per_s=0.4)["threshold"]
+    assert fast == pytest.approx(slow, rel=0.005)
+
+
+def test_tilt_threshold_converges_when_the_time_step_halves() -> None:
+    full = threshold("tilt", 1.0)["threshold"]
+    half = threshold("tilt", 1.0, time_step_s=5e-4)["threshold"]
+    assert abs(half - full) < max(2 * 0.01, 0.01 * full)
+
+
+def test_tilt_rises_with_stiffness_and_flattens_above_two() -> None:
+    values = [threshold("tilt", r)["threshold"] for r in (0.2, 1.0, 2.0, 10.0)]
+    assert values == sorted(values)
+    assert values[3] - values[2] < 0.5 * (values[2] - values[1]) + 0.5 * (values[1] - values[0])
+
+
+@pytest.mark.parametrize("scenario", ["tilt", "lateral"])
+def test_near_rigid_lift_approaches_the_iso_rigid_value(scenario: str) -> None:
+    """Done-when 5: SR at its maximum and tyres 30x stiffer: within 2% of the rigid value."""
+    stiff_tyres = {"contacts.1.k_N_per_m_pow_e": 30 * 1.39e6}
+    r = threshold(scenario, 20.0, resolution="coarse", overrides=stiff_tyres)
+    nominal = threshold(scenario, 1.0, resolution="coarse")
+    assert r["threshold"] == pytest.approx(r["iso16368_rigid"], rel=0.02)
+    assert abs(r["threshold"] - r["iso16368_rigid"]) < abs(
+        nominal["threshold"] - nominal["iso16368_rigid"]
+    )
+
+
+# --------------------------------------------------------------------------- lateral
+def test_lateral_threshold_does_not_depend_on_the_ramp_rate() -> None:
+    slow = threshold("lateral", 1.0)["threshold"]  # 5 N/s
+    fast = threshold("lateral", 1.0, ramp_n_per_s=10.0)["threshold"]
+    assert fast == pytest.approx(slow, rel=0.01)
+
+
+def test_lateral_force_and_tilt_share_the_roll_compliance() -> None:
+    """Both load the same roll compliance: F H / (W h tan(phi)) stays near 1 (rigid: exactly 1).
+    The thesis's own numbers give 0.79 at SR 1 (docs/model.md)."""
+    tilt, lateral = threshold("tilt", 1.0), threshold("lateral", 1.0)
+    ratio_ours = (lateral["threshold"] / lateral["iso16368_rigid"]) / (
+        math.tan(math.radians(tilt["threshold"])) / math.tan(math.radians(tilt["iso16368_rigid"]))
+    )
+    assert ratio_ours == pytest.approx(1.0, abs=0.06)
+
+
+# --------------------------------------------------------------------------- curb
+def test_curb_threshold_converges_when_the_time_step_halves() -> None:
+    full = threshold("curb", 1.0)
+    half = threshold("curb", 1.0, time_step_s=5e-4)
+    assert abs(half["threshold"] - full["threshold"]) < max(2 * 0.005, 0.01 * full["threshold"])
+    details = full["details"]
+    assert details["tipped_at_m_per_s"] - details["stable_at_m_per_s"] <= 0.0101
+    assert full["simulations"] <= 12  # bracket + Brent, not ~8 bisections after a scan
+
+
+def test_curb_dynamic_threshold_is_above_the_energy_method() -> None:
+    """Eqs. 1-2 put all kinetic energy into the tipping rotation; at impact the lift keeps only
+    its angular momentum about the edge, so the dynamic threshold lies above the rigid one."""
+    r = threshold("curb", 1.0)
+    assert r["threshold"] > r["iso16368_rigid"]
+
+
+# --------------------------------------------------------------------------- pothole
+def test_pothole_device_height_rises_with_stiffness() -> None:
+    soft = threshold("pothole", 0.2, resolution="coarse")["threshold"]
+    stiff = threshold("pothole", 10.0, resolution="coarse")["threshold"]
+    assert soft < stiff
+
+
+# --------------------------------------------------------------------------- fall arrest
+def test_fall_arrest_lifts_the_rear_wheels_more_for_the_higher_drop_without_tipping() -> None:
+    low = threshold("fall-arrest", 1.0, drop_height_m=1.83)
+    high = threshold("fall-arrest", 1.0, drop_height_m=3.35)
+    assert 0.0 < low["threshold"] < high["threshold"]
+    assert not low["details"]["tipped"] and not high["details"]["tipped"]
+    series = high["timeseries"]
+    force = np.array(series["data"])[:, series["columns"].index("input_force_N")]
+    assert force.max() == pytest.approx(high["details"]["peak_force_N"], rel=0.05)
+
+
+def test_fall_arrest_accepts_a_user_force_csv() -> None:
+    csv = "time_s,force_N\n0,0\n0.2,0\n0.25,9000\n0.3,0\n1.0,0\n"
+    r = threshold("fall-arrest", 1.0, force_csv=csv)
+    assert r["details"]["force_source"] == "user CSV" and r["details"]["peak_force_N"] == 9000
+
+
+# --------------------------------------------------------------------------- the thesis's numbers
+def _thesis_cases() -> list:
+    known_misses = {
+        ("lateral", 0.2): "ours ~570 N: the thesis's lateral and tilt numbers are inconsistent",
+        ("lateral", 1.0): "ours ~664 N: see docs/model.md, lateral force",
+        ("lateral", 10.0): "ours ~690 N: see docs/model.md, lateral force",
+        ("curb", 10.0): "ours ~1.58 m/s: stiffening does not raise the curb threshold here",
+        ("tilt", 10.0): "ours 7.61 deg, +3.0%: less residual compliance at high SR than ADAMS",
+    }
+    cases = []
+    for scenario, values in THESIS.items():
+        for ratio, value in values.items():
+            reason = known_misses.get((scenario, ratio))
+            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            cases.append(
+                pytest.param(scenario, ratio, value, marks=marks, id=f"{scenario}-{ratio}")
+            )
+    return cases
+
+
+@pytest.mark.parametrize(("scenario", "ratio", "value"), _thesis_cases())
+def test_threshold_against_the_thesis(scenario: str, ratio: float, value: float) -> None:
+    ours = threshold(scenario, ratio)["threshold"]
+    assert ours == pytest.approx(value, rel=TOLERANCE[scenario])
+
+
+@pytest.mark.xfail(strict=True, reason="ours 1.43 vs 1.64 m/s: softening lowers it (thesis: not)")
+def test_curb_below_unit_stiffness_does_not_change_the_threshold() -> None:
+    assert threshold("curb", 0.2)["threshold"] == pytest.approx(
+        threshold("curb", 1.0)["threshold"], rel=0.02
+    )
+
+
+# --------------------------------------------------------------------------- machinery
+def test_restored_snapshot_continues_bit_identically() -> None:
+    from sim.assembly import set_travel_speed
+    from sim.scenarios.curb import CurbRig
+
+    rig = CurbRig(Options(1.0, 1e-3, "coarse", {}, {}), 0.10)
+    runs = []
+    for _ in range(2):
+        rig.model.restore(rig.snap)
+        set_travel_speed(rig.model, 1.0)
+        for _ in range(300):
+            rig.model.step()
+        runs.append((rig.model.centre_of_gravity(), tuple(rig.model.last_wheel_forces)))
+    rig.model.close()
+    assert runs[0] == runs[1]
+
+
+def test_cli_threshold_json_prints_the_interface() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "cli.main", "threshold", "tilt", "--ratio", "1",
+         "--resolution", "coarse", "--json"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    r = json.loads(out.stdout)
+    assert set(r) >= {
+        "scenario", "stiffness_ratio", "threshold", "unit", "simulations", "wall_s",
+        "iso16368_rigid", "provenance",
+    }  # fmt: skip
+    assert r["scenario"] == "tilt" and r["unit"] == "deg" and 5.0 < r["threshold"] < 9.0
+
+
+def test_cli_threshold_rejects_a_bad_ratio_naming_it() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "cli.main", "threshold", "curb", "--ratio", "99", "--json"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 2
+    assert "ratio" in out.stderr and "0.05..20" in out.stderr
