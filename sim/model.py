@@ -18,6 +18,7 @@ raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an 
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
@@ -80,7 +81,12 @@ def quat_y(angle: float) -> tuple[float, float, float, float]:
 
 
 def quat_matrix(q: tuple[float, ...]) -> tuple[float, ...]:
-    """Row-major 3x3 rotation of a unit quaternion (x, y, z, w)."""
+    """Row-major 3x3 rotation of a unit quaternion (x, y, z, w) (Bullet's own, in C)."""
+    return _matrix_from_quaternion(q)  # type: ignore[no-any-return]
+
+
+def quat_matrix_py(q: tuple[float, ...]) -> tuple[float, ...]:
+    """The same rotation in Python (reference for the test of quat_matrix)."""
     x, y, z, w = q
     xx, yy, zz, xy, xz, yz, wx, wy, wz = (
         x * x,
@@ -121,6 +127,32 @@ def mul_t(m: tuple[float, ...], v: Vec) -> Vec:
         m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
         m[2] * v[0] + m[5] * v[1] + m[8] * v[2],
     )
+
+
+_matrix_from_quaternion = pybullet.getMatrixFromQuaternion
+
+
+TORQUE_CONTROL = pybullet.TORQUE_CONTROL
+WORLD_FRAME = pybullet.WORLD_FRAME
+
+
+class RawBullet:
+    """The pybullet calls of the step loop bound to one client. BulletClient's __getattr__ builds
+    a functools.partial on every attribute access, which cost ~5 us per call at ~20 calls a step
+    (benchmarks/realtime_factor.py)."""
+
+    def __init__(self, client_id: int):
+        def bind(name: str) -> Callable[..., Any]:
+            return functools.partial(getattr(pybullet, name), physicsClientId=client_id)
+
+        self.getBasePositionAndOrientation = bind("getBasePositionAndOrientation")
+        self.getBaseVelocity = bind("getBaseVelocity")
+        self.getLinkStates = bind("getLinkStates")
+        self.getJointState = bind("getJointState")
+        self.setJointMotorControl2 = bind("setJointMotorControl2")
+        self.applyExternalForce = bind("applyExternalForce")
+        self.applyExternalTorque = bind("applyExternalTorque")
+        self.stepSimulation = bind("stepSimulation")
 
 
 @dataclass
@@ -218,7 +250,7 @@ class LiftModel:
         platform_height_m: float,
         time_step_s: float = 1e-3,
         road: terrain_mod.Plane | terrain_mod.Profile | None = None,
-        solver_iterations: int = 50,
+        solver_iterations: int = 30,
     ):
         self.params = params
         self.dt = check_time_step(time_step_s)
@@ -231,9 +263,11 @@ class LiftModel:
         self.external_loads: list[ExternalLoad] = []
         self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
+        self.steps_taken = 0  # every step since construction, settling included (never restored)
         self.height_error_m = 0.0  # requested minus reached platform height after settling
         with _stdout_silenced():
             self.p = BulletClient(connection_mode=pybullet.DIRECT)
+        self.raw = RawBullet(self.p._client)
         self.p.setPhysicsEngineParameter(
             fixedTimeStep=self.dt,
             numSolverIterations=solver_iterations,
@@ -474,6 +508,7 @@ class LiftModel:
         self.stop_k, self.stop_c = stop["k_N_per_m"], stop["c_N_s_per_m"]
         self.i_outer1 = self.link_index["outer_scissor_frame_1"]
         self.i_outer4 = self.link_index["outer_scissor_frame_4"]
+        self.link_triplet = [self.i_outer1, self.i_outer4, self.link_index[plat]]
         self.i_platform = self.link_index[plat]
         self._probe_effective_masses()
 
@@ -560,22 +595,23 @@ class LiftModel:
 
     # ------------------------------------------------------------------ state
     def _base_state(self, body: int) -> BodyState:
-        c, q = self.p.getBasePositionAndOrientation(body)
-        v, w = self.p.getBaseVelocity(body)
-        return BodyState(c, quat_matrix(q), v, w, q)
+        c, q = self.raw.getBasePositionAndOrientation(body)
+        v, w = self.raw.getBaseVelocity(body)
+        return BodyState(c, _matrix_from_quaternion(q), v, w, q)
 
     def _link_states(self) -> list[BodyState]:
-        states = self.p.getLinkStates(
+        states = self.raw.getLinkStates(
             self.scissor_id,
-            [self.i_outer1, self.i_outer4, self.i_platform],
+            self.link_triplet,
             computeLinkVelocity=1,
             computeForwardKinematics=1,
         )
-        return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7], s[1]) for s in states]
+        m = _matrix_from_quaternion
+        return [BodyState(s[0], m(s[1]), s[6], s[7], s[1]) for s in states]
 
     # ------------------------------------------------------------------ one step
     def step(self) -> None:
-        p = self.p
+        p = self.raw
         base = self._base_state(self.base_id)
         inner1 = self._base_state(self.scissor_id)
         outer1, outer4, plat = self._link_states()
@@ -599,7 +635,7 @@ class LiftModel:
         s, sdot, *_ = p.getJointState(self.scissor_id, self.boom_joint)
         self.piston += self.piston_rate * self.dt
         f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
-        p.setJointMotorControl2(self.scissor_id, self.boom_joint, p.TORQUE_CONTROL, force=f_act)
+        p.setJointMotorControl2(self.scissor_id, self.boom_joint, TORQUE_CONTROL, force=f_act)
 
         for body, link, acc, cm in (
             (self.base_id, -1, acc_base, base.c),
@@ -608,8 +644,8 @@ class LiftModel:
             (self.scissor_id, self.i_outer4, acc_o4, outer4.c),
             (self.scissor_id, self.i_platform, acc_pl, plat.c),
         ):
-            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, p.WORLD_FRAME)
-            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), p.WORLD_FRAME)
+            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, WORLD_FRAME)
+            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), WORLD_FRAME)
 
         if self.record is not None:
             _, vs = plat.point(self.sensor_local)
@@ -619,6 +655,7 @@ class LiftModel:
             )
         p.stepSimulation()
         self.t += self.dt
+        self.steps_taken += 1
 
     # ------------------------------------------------------------------ force elements
     def _wheels(self, base: BodyState, acc: Accumulator) -> None:

@@ -56,6 +56,11 @@ class Profile:
     ):
         self.points = points
         self.segments = list(zip(points[:-1], points[1:], strict=False))
+        # per segment: x0, z0, ex, ez, |e|^2, x-extent (precomputed for the per-step search)
+        self._seg = [
+            (x0, z0, x1 - x0, z1 - z0, (x1 - x0) ** 2 + (z1 - z0) ** 2, min(x0, x1), max(x0, x1))
+            for (x0, z0), (x1, z1) in self.segments
+        ]
         self.y_range = y_range
 
     def _applies(self, y: float) -> bool:
@@ -73,9 +78,9 @@ class Profile:
     def _closest(self, cx: float, cz: float) -> tuple[float, float, float]:
         """Closest profile point (qx, qz) to (cx, cz) and its distance."""
         best = (0.0, 0.0, math.inf)
-        for (x0, z0), (x1, z1) in self.segments:
-            ex, ez = x1 - x0, z1 - z0
-            ll = ex * ex + ez * ez
+        for x0, z0, ex, ez, ll, lo, hi in self._seg:
+            if lo - cx >= best[2] or cx - hi >= best[2]:
+                continue  # farther in x alone than the best so far
             t = 0.0 if ll == 0 else max(0.0, min(1.0, ((cx - x0) * ex + (cz - z0) * ez) / ll))
             qx, qz = x0 + t * ex, z0 + t * ez
             d = math.hypot(cx - qx, cz - qz)

@@ -109,6 +109,8 @@ def run(options: Options) -> ThresholdResult:
             "curb", options.stiffness_ratio, None, "m/s", 0, timer.elapsed_s, rigid, CRITERION,
             success=False, message=str(exc), provenance=prov,
         )  # fmt: skip
+    simulated_s = rig.model.steps_taken * rig.model.dt
+    rig.model.close()
     return ThresholdResult(
         scenario="curb",
         stiffness_ratio=options.stiffness_ratio,
@@ -119,6 +121,7 @@ def run(options: Options) -> ThresholdResult:
         iso16368_rigid=round(rigid, 5),
         criterion=CRITERION,
         details={
+            "simulated_s": round(simulated_s, 3),
             "curb_height_m": curb_h,
             "stable_at_m_per_s": found.stable_below,
             "tipped_at_m_per_s": found.tipped_at,

@@ -82,6 +82,7 @@ def run(options: Options) -> ThresholdResult:
             break
     series = model.record.arrays()
     gravity = np.array(model.gravity)
+    simulated_s = model.steps_taken * model.dt
     model.close()
     ok = math.isfinite(least)
     timeseries = _timeseries(series, gravity) if ok else None
@@ -100,6 +101,7 @@ def run(options: Options) -> ThresholdResult:
         success=ok,
         message="ok" if ok else "simulation diverged",
         details={
+            "simulated_s": round(simulated_s, 3),
             "tipped": tipped,
             "least_cg_rise_to_tip_m": least,
             "force_source": source,

@@ -75,6 +75,7 @@ def run(options: Options) -> ThresholdResult:
         samples.append((state["force"], wf[0] + wf[2]))
         if samples[-1][1] <= 0.0:
             break
+    simulated_s = model.steps_taken * model.dt
     model.close()
     force = lift_off_value(samples, 20.0)  # the last 20 N before lift-off
     ok = math.isfinite(force)
@@ -89,6 +90,11 @@ def run(options: Options) -> ThresholdResult:
         criterion=CRITERION,
         success=ok,
         message="ok" if ok else f"no lift-off up to {MAX_FORCE_N} N",
-        details={"ramp_n_per_s": rate, "preload_n": round(preload, 2), "force_point_m": [x, y]},
+        details={
+            "simulated_s": round(simulated_s, 3),
+            "ramp_n_per_s": rate,
+            "preload_n": round(preload, 2),
+            "force_point_m": [x, y],
+        },
         provenance=scenario_provenance(params, options, scenario="lateral", ramp_n_per_s=rate),
     )

@@ -97,6 +97,8 @@ def run(options: Options) -> ThresholdResult:
             "pothole", options.stiffness_ratio, None, "mm", 0, timer.elapsed_s, rigid, CRITERION,
             success=False, message=str(exc), provenance=prov,
         )  # fmt: skip
+    simulated_s = rig.model.steps_taken * rig.model.dt
+    rig.model.close()
     return ThresholdResult(
         scenario="pothole",
         stiffness_ratio=options.stiffness_ratio,
@@ -107,6 +109,7 @@ def run(options: Options) -> ThresholdResult:
         iso16368_rigid=round(rigid, 3),
         criterion=CRITERION,
         details={
+            "simulated_s": round(simulated_s, 3),
             "pothole_size_m": size,
             "speed_m_per_s": ELEVATED_SPEED_M_PER_S,
             "stable_at_mm": found.stable_below,

@@ -101,6 +101,7 @@ def run(options: Options) -> ThresholdResult:
         model.step()
     settle(model, 1.0)
     angle, samples = ramp_to_lift_off(model, pre, rate)
+    simulated_s = model.steps_taken * model.dt
     model.close()
     prov = scenario_provenance(
         params, options, scenario="tilt", ramp_deg_per_s=rate, pre_angle_deg=pre
@@ -117,6 +118,10 @@ def run(options: Options) -> ThresholdResult:
         criterion=CRITERION,
         success=ok,
         message="ok" if ok else f"no lift-off up to {MAX_ANGLE_DEG} deg",
-        details={"ramp_deg_per_s": rate, "pre_angle_deg": round(pre, 4)},
+        details={
+            "simulated_s": round(simulated_s, 3),
+            "ramp_deg_per_s": rate,
+            "pre_angle_deg": round(pre, 4),
+        },
         provenance=prov,
     )

@@ -102,8 +102,8 @@ def test_tilt_rises_with_stiffness_and_flattens_above_two() -> None:
 def test_near_rigid_lift_approaches_the_iso_rigid_value(scenario: str) -> None:
     """Done-when 5: SR at its maximum and tyres 30x stiffer: within 2% of the rigid value."""
     stiff_tyres = {"contacts.1.k_N_per_m_pow_e": 30 * 1.39e6}
-    r = threshold(scenario, 20.0, resolution="coarse", overrides=stiff_tyres)
-    nominal = threshold(scenario, 1.0, resolution="coarse")
+    r = threshold(scenario, 20.0, overrides=stiff_tyres)
+    nominal = threshold(scenario, 1.0)
     assert r["threshold"] == pytest.approx(r["iso16368_rigid"], rel=0.02)
     assert abs(r["threshold"] - r["iso16368_rigid"]) < abs(
         nominal["threshold"] - nominal["iso16368_rigid"]
