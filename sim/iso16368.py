@@ -63,25 +63,29 @@ def rigid_lift(params: LiftParams, platform_height_m: float = FULL_HEIGHT_M) -> 
     )
 
 
-def slope_overturning_deg(params: LiftParams) -> float:
+def slope_overturning_deg(params: LiftParams, platform_height_m: float = FULL_HEIGHT_M) -> float:
     """Road angle about X at which the high-side wheels unload: tan(phi) = (b - |y_cg|) / z_cg."""
-    lift = rigid_lift(params)
+    lift = rigid_lift(params, platform_height_m)
     return math.degrees(math.atan2(lift.half_track_m - abs(lift.cg_m[1]), lift.cg_m[2]))
 
 
-def lateral_overturning_n(params: LiftParams, force_height_above_floor_m: float) -> float:
+def lateral_overturning_n(
+    params: LiftParams, force_height_above_floor_m: float, platform_height_m: float = FULL_HEIGHT_M
+) -> float:
     """Lateral force at the given height above the platform floor that unloads the far wheels:
     F * H = m g (b - |y_cg|)."""
-    lift = rigid_lift(params)
+    lift = rigid_lift(params, platform_height_m)
     height = lift.floor_z_m + force_height_above_floor_m
     return lift.mass_kg * params.gravity * (lift.half_track_m - abs(lift.cg_m[1])) / height
 
 
-def curb_tip_over_speed(params: LiftParams, curb_height_m: float) -> float:
+def curb_tip_over_speed(
+    params: LiftParams, curb_height_m: float, platform_height_m: float = FULL_HEIGHT_M
+) -> float:
     """Thesis eqs. 1-2: the speed whose kinetic energy equals m g dz, dz the CG's rise when the
     lift pivots about the curb edge until the CG stands over it. The wheel touches the edge at
     its front, sqrt(r^2 - (r - h)^2) ahead of the wheel centre, at curb height h."""
-    lift = rigid_lift(params)
+    lift = rigid_lift(params, platform_height_m)
     r = params.geometry["wheel_radius_m"]
     h = min(curb_height_m, r)
     edge_x = lift.front_axle_x_m + math.sqrt(r * r - (r - h) ** 2)
@@ -91,14 +95,18 @@ def curb_tip_over_speed(params: LiftParams, curb_height_m: float) -> float:
     return math.sqrt(2.0 * params.gravity * dz)
 
 
-def pothole_device_height_mm(params: LiftParams, device_points: list[tuple[float, float]]) -> float:
+def pothole_device_height_mm(
+    params: LiftParams,
+    device_points: list[tuple[float, float]],
+    platform_height_m: float = FULL_HEIGHT_M,
+) -> float:
     """Device clearance (mm) at which the rigid lift, its right front wheel over the pothole and
     resting on its pothole protection device, has its CG over the static tipping line through the
     right rear wheel and the device's foremost right point (ISO 16368 depression test, statics).
 
     The rigid base first rotates about the diagonal left-front / right-rear wheel (the CG lies
     ahead of it) until the device touches; `device_points` are the device's (x, y) in plan."""
-    lift = rigid_lift(params)
+    lift = rigid_lift(params, platform_height_m)
     b, xf, xr = lift.half_track_m, lift.front_axle_x_m, lift.rear_axle_x_m
     lf, rr = np.array([xf, b, 0.0]), np.array([xr, -b, 0.0])
     right = [p for p in device_points if p[1] < 0]
@@ -137,12 +145,13 @@ def fall_arrest_rear_lift_mm(
     force_n: np.ndarray,
     force_point: tuple[float, float],
     duration_s: float,
+    platform_height_m: float = FULL_HEIGHT_M,
 ) -> float:
     """Rigid lift rocking forward on its front wheel line under a downward force history at
     (x, z) in the pitch plane: I_o theta'' = F (x_F - x_o) - m g (x_o - x_cg) while theta > 0
     (rear wheels off), small angles kept exact by rotating the lever arms. Returns the greatest
     rear-wheel lift, mm."""
-    lift = rigid_lift(params)
+    lift = rigid_lift(params, platform_height_m)
     xo = lift.front_axle_x_m
     m, g = lift.mass_kg, params.gravity
     cx, cz = lift.cg_m[0] - xo, lift.cg_m[2]

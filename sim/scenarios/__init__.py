@@ -37,4 +37,4 @@ def run_threshold(spec: dict[str, Any]) -> dict[str, Any]:
     scenario = spec.get("scenario")
     if scenario not in SCENARIOS:
         raise InputError("scenario", scenario, "one of " + ", ".join(SCENARIOS))
-    return run_scenario(str(scenario), Options.from_spec(spec)).to_dict()
+    return run_scenario(str(scenario), Options.from_spec(spec, str(scenario))).to_dict()

@@ -12,7 +12,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from sim.limits import STIFFNESS_RATIO, TIME_STEP_S, InputError
+from sim.limits import PLATFORM_HEIGHT_M, STIFFNESS_RATIO, TIME_STEP_S, InputError, Range
 from sim.model import LiftModel, Vec
 from sim.params import LiftParams
 from sim.provenance import provenance
@@ -67,28 +67,62 @@ class ThresholdResult:
         return out
 
 
+# scenario-specific options and their ranges (None: checked by the scenario itself)
+SCENARIO_OPTIONS: dict[str, dict[str, Range | None]] = {
+    "tilt": {"ramp_deg_per_s": Range(0.01, 5.0, "deg/s")},
+    "lateral": {"ramp_n_per_s": Range(0.5, 200.0, "N/s")},
+    "curb": {"curb_height_m": Range(0.01, 0.15, "m")},
+    "pothole": {
+        "pothole_size_m": Range(0.3, 1.5, "m"),
+        "speed_m_per_s": Range(0.05, 2.5, "m/s"),
+    },
+    "fall-arrest": {"drop_height_m": None, "force_csv": None},
+}
+DEFAULT_LOADS = {"tilt": True, "lateral": True, "curb": True, "pothole": True, "fall-arrest": False}
+
+
 @dataclass(frozen=True)
 class Options:
-    """Scenario options common to all five (validated); scenario-specific ones stay in `extra`."""
+    """Validated scenario options: the common ones as fields, scenario-specific ones in `extra`."""
 
     stiffness_ratio: float
     time_step_s: float
     resolution: str
     overrides: dict[str, Any]
     extra: dict[str, Any]
+    platform_height_m: float = FULL_HEIGHT_M
+    loads: bool | None = None  # None: the scenario's own default (thesis 3.8)
 
     @classmethod
-    def from_spec(cls, spec: dict[str, Any]) -> Options:
-        options = dict(spec.get("options") or {})
+    def from_spec(cls, spec: dict[str, Any], scenario: str | None = None) -> Options:
+        options = {k: v for k, v in dict(spec.get("options") or {}).items() if v is not None}
         ratio = STIFFNESS_RATIO.check("stiffness_ratio", float(spec.get("stiffness_ratio", 1.0)))
-        dt = TIME_STEP_S.check("time_step_s", float(options.pop("time_step_s", None) or 1e-3))
-        resolution = options.pop("resolution", None) or "normal"
+        dt = TIME_STEP_S.check("time_step_s", float(options.pop("time_step_s", 1e-3)))
+        resolution = options.pop("resolution", "normal")
         if resolution not in RESOLUTIONS:
             raise InputError("resolution", resolution, "one of coarse, normal, fine")
+        height = PLATFORM_HEIGHT_M.check(
+            "platform_height_m", float(options.pop("platform_height_m", FULL_HEIGHT_M))
+        )
+        loads = options.pop("loads", None)
         overrides = dict(options.pop("overrides", None) or {})
-        return cls(ratio, dt, resolution, overrides, options)
+        if scenario is not None:
+            allowed = SCENARIO_OPTIONS[scenario]
+            for key, value in options.items():
+                if key not in allowed:
+                    names = ", ".join(["time_step_s", "resolution", "platform_height_m", "loads"])
+                    names += "".join(f", {k}" for k in allowed)
+                    raise InputError(key, value, f"not an option of {scenario} (options: {names})")
+                check = allowed[key]
+                if check is not None:
+                    options[key] = check.check(key, float(value))
+            if loads is None:
+                loads = DEFAULT_LOADS[scenario]
+        return cls(ratio, dt, resolution, overrides, options, height, loads)
 
     def params(self, loads: bool = True, high_friction: bool = False) -> LiftParams:
+        if self.loads is not None:
+            loads = bool(self.loads)
         over: dict[str, Any] = {"stiffness_ratio": self.stiffness_ratio, "loads_on": loads}
         if high_friction:
             over["road_friction_override"] = HIGH_ROAD_FRICTION
@@ -153,7 +187,13 @@ def lift_mass_kg(model: LiftModel, include_loads: bool = True) -> float:
 
 
 def scenario_provenance(params: LiftParams, options: Options, **conditions: Any) -> dict[str, Any]:
-    merged = {"resolution": options.resolution, **options.extra, **conditions}
+    merged = {
+        "resolution": options.resolution,
+        "platform_height_m": options.platform_height_m,
+        "loads": params.loads_on,
+        **options.extra,
+        **conditions,
+    }
     return provenance(params, options.time_step_s, **merged)
 
 

@@ -19,7 +19,6 @@ from sim.assembly import set_travel_speed, settled_lift
 from sim.limits import SPEED_M_PER_S
 from sim.model import LiftModel
 from sim.scenarios.common import (
-    FULL_HEIGHT_M,
     Options,
     ThresholdResult,
     Timer,
@@ -48,7 +47,7 @@ class CurbRig:
         self.params = options.params(loads=True)
         x_face = curb_edge_x(self.params)
         road = terrain.curb(x_face, curb_height_m)
-        self.model = settled_lift(self.params, FULL_HEIGHT_M, options.time_step_s, road)
+        self.model = settled_lift(self.params, options.platform_height_m, options.time_step_s, road)
         self.snap = self.model.snapshot()
         self.axis = TippingAxis((x_face, 0.0, curb_height_m), (0.0, 1.0, 0.0), (-1.0, 0.0, 0.0))
 
@@ -90,7 +89,7 @@ def run(options: Options) -> ThresholdResult:
     timer = Timer()
     params = options.params(loads=True)
     curb_h = float(options.extra.get("curb_height_m", CURB_HEIGHT_M))
-    rigid = iso16368.curb_tip_over_speed(params, curb_h)
+    rigid = iso16368.curb_tip_over_speed(params, curb_h, options.platform_height_m)
     resolution = RESOLUTION_M_PER_S[options.resolution]
     prov = scenario_provenance(params, options, scenario="curb", curb_height_m=curb_h)
     rig = CurbRig(options, curb_h)

@@ -19,7 +19,6 @@ from sim.assembly import settled_lift
 from sim.model import ExternalLoad, Record
 from sim.scenarios import lanyard
 from sim.scenarios.common import (
-    FULL_HEIGHT_M,
     Options,
     ThresholdResult,
     Timer,
@@ -52,7 +51,7 @@ def run(options: Options) -> ThresholdResult:
     times, forces = rows[:, 0] - rows[0, 0], rows[:, 1]
     g = params.geometry
     x, y, above = force_point(params)
-    model = settled_lift(params, FULL_HEIGHT_M, options.time_step_s)
+    model = settled_lift(params, options.platform_height_m, options.time_step_s)
     model.external_loads.append(
         ExternalLoad(
             model.platform_point_local(x, y, above),
@@ -86,9 +85,8 @@ def run(options: Options) -> ThresholdResult:
     model.close()
     ok = math.isfinite(least)
     timeseries = _timeseries(series, gravity) if ok else None
-    rigid = iso16368.fall_arrest_rear_lift_mm(
-        params, times, forces, (x, FULL_HEIGHT_M + above), duration
-    )
+    h = options.platform_height_m
+    rigid = iso16368.fall_arrest_rear_lift_mm(params, times, forces, (x, h + above), duration, h)
     return ThresholdResult(
         scenario="fall-arrest",
         stiffness_ratio=options.stiffness_ratio,

@@ -20,7 +20,6 @@ from sim import iso16368
 from sim.assembly import SETTLE_DAMPING, set_damping, settle, settled_lift
 from sim.model import ExternalLoad
 from sim.scenarios.common import (
-    FULL_HEIGHT_M,
     Options,
     ThresholdResult,
     Timer,
@@ -48,9 +47,9 @@ def run(options: Options) -> ThresholdResult:
     timer = Timer()
     params = options.params(loads=True, high_friction=True)
     x, y, above = force_point(params)
-    rigid_n = iso16368.lateral_overturning_n(params, above)
+    rigid_n = iso16368.lateral_overturning_n(params, above, options.platform_height_m)
     rate = float(options.extra.get("ramp_n_per_s", RAMP_N_PER_S[options.resolution]))
-    model = settled_lift(params, FULL_HEIGHT_M, options.time_step_s)
+    model = settled_lift(params, options.platform_height_m, options.time_step_s)
     state = {"force": 0.0}
     model.external_loads.append(
         ExternalLoad(model.platform_point_local(x, y, above), lambda t: (0.0, -state["force"], 0.0))

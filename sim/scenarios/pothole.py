@@ -18,7 +18,6 @@ from sim import iso16368, terrain
 from sim.assembly import set_travel_speed, settled_lift
 from sim.params import LiftParams
 from sim.scenarios.common import (
-    FULL_HEIGHT_M,
     Options,
     ThresholdResult,
     Timer,
@@ -58,9 +57,10 @@ class PotholeRig:
 
     def __init__(self, options: Options, size_m: float):
         self.params = params = options.params(loads=True)
+        self.speed_m_per_s = float(options.extra.get("speed_m_per_s", ELEVATED_SPEED_M_PER_S))
         x_lead, rear, device = layout(params)
         road = terrain.pothole(x_lead, size_m, POTHOLE_DEPTH_M, -params.geometry["track_m"] / 2)
-        self.model = settled_lift(params, FULL_HEIGHT_M, options.time_step_s, road)
+        self.model = settled_lift(params, options.platform_height_m, options.time_step_s, road)
         self.snap = self.model.snapshot()
         self.axis = axis_through(rear, (x_lead, device[1], 0.0), towards=(0.0, 0.0, 0.0))
 
@@ -69,7 +69,7 @@ class PotholeRig:
         model.restore(self.snap)
         model.ppd_points_local = ppd_points(self.params, device_height_mm / 1e3)
         weight = lift_mass_kg(model) * self.params.gravity
-        set_travel_speed(model, ELEVATED_SPEED_M_PER_S)
+        set_travel_speed(model, self.speed_m_per_s)
         return rock(model, self.axis, device_height_mm, weight, MAX_DURATION_S, 0.8)
 
 
@@ -79,7 +79,7 @@ def run(options: Options) -> ThresholdResult:
     size = float(options.extra.get("pothole_size_m", POTHOLE_SIZE_M))
     _, _, device = layout(params)
     device_plan = [(device[0], device[1]), (device[0], -device[1])]
-    rigid = iso16368.pothole_device_height_mm(params, device_plan)
+    rigid = iso16368.pothole_device_height_mm(params, device_plan, options.platform_height_m)
     prov = scenario_provenance(params, options, scenario="pothole", pothole_size_m=size)
     rig = PotholeRig(options, size)
     try:
@@ -111,7 +111,7 @@ def run(options: Options) -> ThresholdResult:
         details={
             "simulated_s": round(simulated_s, 3),
             "pothole_size_m": size,
-            "speed_m_per_s": ELEVATED_SPEED_M_PER_S,
+            "speed_m_per_s": rig.speed_m_per_s,
             "stable_at_mm": found.stable_below,
             "tipped_at_mm": found.tipped_at,
             "evaluations": [

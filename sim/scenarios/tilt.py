@@ -24,7 +24,6 @@ from sim import iso16368
 from sim.assembly import SETTLE_DAMPING, set_damping, settle, settled_lift
 from sim.model import LiftModel
 from sim.scenarios.common import (
-    FULL_HEIGHT_M,
     Options,
     ThresholdResult,
     Timer,
@@ -87,11 +86,11 @@ def lift_off_value(samples: list[tuple[float, float]], window_width: float) -> f
 def run(options: Options) -> ThresholdResult:
     timer = Timer()
     params = options.params(loads=True, high_friction=True)
-    rigid_deg = iso16368.slope_overturning_deg(params)
+    rigid_deg = iso16368.slope_overturning_deg(params, options.platform_height_m)
     rate = RAMP_DEG_PER_S[options.resolution]
     if "ramp_deg_per_s" in options.extra:
         rate = float(options.extra["ramp_deg_per_s"])
-    model = settled_lift(params, FULL_HEIGHT_M, options.time_step_s)
+    model = settled_lift(params, options.platform_height_m, options.time_step_s)
     pre = PRE_ANGLE_FRACTION * rigid_deg
     # quasi-static pre-tilt: gravity turned in 2 s with settling damping on, then settle
     set_damping(model, SETTLE_DAMPING)

@@ -71,12 +71,29 @@ def test_result_carries_the_contract_and_its_provenance() -> None:
             {"scenario": "fall-arrest", "stiffness_ratio": 1.0, "options": {"drop_height_m": 2}},
             "drop_height_m",
         ),
+        ({"scenario": "tilt", "stiffness_ratio": 1.0, "options": {"duration_s": 5}}, "duration_s"),
+        (
+            {"scenario": "curb", "stiffness_ratio": 1.0, "options": {"curb_height_m": 0.5}},
+            "curb_height_m",
+        ),
+        (
+            {"scenario": "lateral", "stiffness_ratio": 1.0, "options": {"platform_height_m": 9}},
+            "platform_height_m",
+        ),
     ],
 )
 def test_bad_input_names_the_field(spec: dict, field: str) -> None:
     with pytest.raises(InputError) as err:
         run_threshold(spec)
     assert err.value.field == field
+
+
+def test_a_lower_platform_is_more_stable_and_the_rigid_value_follows() -> None:
+    low = threshold("tilt", 1.0, resolution="coarse", platform_height_m=3.0)
+    high = threshold("tilt", 1.0, resolution="coarse")
+    assert low["threshold"] > high["threshold"] + 1.0
+    assert low["iso16368_rigid"] > high["iso16368_rigid"]
+    assert low["provenance"]["conditions"]["platform_height_m"] == 3.0
 
 
 # --------------------------------------------------------------------------- tilt
