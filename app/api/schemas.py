@@ -114,6 +114,12 @@ class SweepIn(BaseModel):
         for name in ("drop_height_m", "force_csv"):
             if getattr(self.options, name) is not None and not is_fall_arrest:
                 raise ValueError(f"options.{name} applies only to scenario fall-arrest")
+        speed = self.options.speed_m_per_s
+        if speed is not None and self.kind == "threshold" and self.scenario != "pothole":
+            raise ValueError(
+                "options.speed_m_per_s applies only to scenario pothole (the curb threshold "
+                "is a speed) and to kind=response"
+            )
         if self.options.duration_s is not None and self.kind != "response":
             raise ValueError("options.duration_s applies only to kind=response")
         return self

@@ -147,6 +147,11 @@ def test_force_history_and_options_belong_to_their_scenario(client: TestClient):
     assert detail[0]["field"] == "options.force_csv" and "time_s must increase" in detail[0]["msg"]
     wrong = client.post("/api/sweeps", json={**TILT, "options": {"drop_height_m": 2.0}})
     assert wrong.status_code == 422 and "fall-arrest" in wrong.json()["detail"][0]["msg"]
+    curb = {"scenario": "curb", "stiffness_ratios": [1], "options": {"speed_m_per_s": 1.0}}
+    speed = client.post("/api/sweeps", json=curb)
+    assert speed.status_code == 422 and "pothole" in speed.json()["detail"][0]["msg"]
+    pothole = {**curb, "scenario": "pothole"}
+    assert client.post("/api/sweeps", json=pothole).status_code == 201
     unknown = client.post("/api/sweeps", json={**TILT, "options": {"gravity": 1}})
     assert unknown.status_code == 422 and unknown.json()["detail"][0]["field"] == "options.gravity"
 
