@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
+import numpy as np
+
+from sim.assembly import SETTLE_DAMPING, set_damping, settle
 from sim.limits import PLATFORM_HEIGHT_M, STIFFNESS_RATIO, TIME_STEP_S, InputError, Range
 from sim.model import LiftModel, Vec
 from sim.params import LiftParams
 from sim.provenance import provenance
+from sim.search import Evaluation, SearchFailed, SearchResult, find_threshold
 
 FULL_HEIGHT_M = 5.8
 RESOLUTIONS = ("coarse", "normal", "fine")
@@ -204,3 +209,125 @@ class Timer:
     @property
     def elapsed_s(self) -> float:
         return time.perf_counter() - self.start
+
+
+# --------------------------------------------------------------------------- ramp scenarios
+HIGH_SIDE_WHEELS = (0, 2)  # front-left and rear-left: +Y, the side that lifts
+
+
+def preload_quasi_statically(
+    model: LiftModel, apply: Callable[[float], None], target: float, duration_s: float = 2.0
+) -> None:
+    """Bring a load (angle, force) from 0 to `target` over `duration_s` with settling damping on,
+    then settle: the static equilibrium the slow ramp starts from."""
+    set_damping(model, SETTLE_DAMPING)
+    steps = int(round(duration_s / model.dt))
+    for i in range(1, steps + 1):
+        apply(target * i / steps)
+        model.step()
+    settle(model, 1.0)
+
+
+def ramp_until_lift_off(
+    model: LiftModel, apply: Callable[[float], None], start: float, rate: float, limit: float
+) -> list[tuple[float, float]]:
+    """Raise the load from `start` at `rate` per second until the high-side wheels carry nothing
+    (or `limit`); samples (load, summed high-side normal force N) every 10 ms."""
+    samples: list[tuple[float, float]] = []
+    every = max(1, int(round(0.01 / model.dt)))
+    value, i = start, 0
+    while value < limit:
+        value += rate * model.dt
+        apply(value)
+        model.step()
+        i += 1
+        if i % every:
+            continue
+        wf = model.last_wheel_forces
+        samples.append((value, sum(wf[j] for j in HIGH_SIDE_WHEELS)))
+        if samples[-1][1] <= 0.0:
+            break
+    return samples
+
+
+def lift_off_value(samples: list[tuple[float, float]], window_width: float) -> float:
+    """Load where the high-side force reaches zero: a least-squares line through the
+    positive-force samples of the last `window_width` (at least 5, else the last 20),
+    extrapolated to zero; NaN if the force never reached zero."""
+    arr = np.array(samples)
+    if len(arr) < 3 or arr[-1, 1] > 0.0:
+        return float("nan")
+    positive = arr[arr[:, 1] > 0.0]
+    window = positive[positive[:, 0] >= positive[-1, 0] - window_width]
+    if len(window) < 5:
+        window = positive[-20:]
+    slope, intercept = np.polyfit(window[:, 0], window[:, 1], 1)
+    if slope >= 0:
+        return float(arr[-1, 0])
+    return float(-intercept / slope)
+
+
+# --------------------------------------------------------------------------- searched scenarios
+class Rig(Protocol):
+    model: LiftModel
+
+    def simulate(self, x: float) -> Evaluation: ...
+
+
+@dataclass(frozen=True)
+class Search:
+    """What a searched scenario (curb, pothole) tells the shared search-and-report code."""
+
+    scenario: str
+    unit: str
+    value_name: str  # the control value's name in the evaluations list, with its unit
+    guess: tuple[float, float]
+    limits: tuple[float, float]
+    resolution: float
+    digits: int
+    criterion: str
+
+
+def searched_threshold(
+    search: Search,
+    options: Options,
+    rig: Rig,
+    rigid: float,
+    prov: dict[str, Any],
+    timer: Timer,
+    details: dict[str, Any],
+) -> ThresholdResult:
+    """Bracket and root-find the rig's margin, close the rig, report (or report the failure)."""
+    found: SearchResult | None = None
+    message = "ok"
+    try:
+        found = find_threshold(rig.simulate, *search.guess, search.resolution, *search.limits)
+    except (SearchFailed, ValueError) as exc:
+        message = str(exc)
+    simulated_s = rig.model.steps_taken * rig.model.dt
+    rig.model.close()
+    out = ThresholdResult(
+        scenario=search.scenario,
+        stiffness_ratio=options.stiffness_ratio,
+        threshold=None,
+        unit=search.unit,
+        simulations=0,
+        wall_s=timer.elapsed_s,
+        iso16368_rigid=round(rigid, search.digits),
+        criterion=search.criterion,
+        success=found is not None,
+        message=message,
+        details={"simulated_s": round(simulated_s, 3), **details},
+        provenance=prov,
+    )
+    if found is not None:
+        out.threshold = round(found.threshold, search.digits)
+        out.simulations = found.simulations
+        out.details.update(
+            {
+                f"stable_{search.value_name}": found.stable_below,
+                f"tipped_{search.value_name}": found.tipped_at,
+            },
+            evaluations=[{search.value_name: e.x, "margin_m": e.margin} for e in found.evaluations],
+        )
+    return out

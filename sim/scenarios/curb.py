@@ -20,13 +20,15 @@ from sim.limits import SPEED_M_PER_S
 from sim.model import LiftModel
 from sim.scenarios.common import (
     Options,
+    Search,
     ThresholdResult,
     Timer,
     TippingAxis,
     lift_mass_kg,
     scenario_provenance,
+    searched_threshold,
 )
-from sim.search import Evaluation, SearchFailed, find_threshold
+from sim.search import Evaluation
 
 CURB_HEIGHT_M = 0.10  # estimate; see docs/model.md (the thesis does not give the curb's height)
 APPROACH_GAP_M = 0.005
@@ -90,43 +92,16 @@ def run(options: Options) -> ThresholdResult:
     params = options.params(loads=True)
     curb_h = float(options.extra.get("curb_height_m", CURB_HEIGHT_M))
     rigid = iso16368.curb_tip_over_speed(params, curb_h, options.platform_height_m)
-    resolution = RESOLUTION_M_PER_S[options.resolution]
     prov = scenario_provenance(params, options, scenario="curb", curb_height_m=curb_h)
-    rig = CurbRig(options, curb_h)
-    try:
-        found = find_threshold(
-            rig.simulate,
-            0.9 * rigid,
-            1.3 * rigid,
-            resolution,
-            0.05,
-            SPEED_M_PER_S.high,
-        )
-    except (SearchFailed, ValueError) as exc:
-        rig.model.close()
-        return ThresholdResult(
-            "curb", options.stiffness_ratio, None, "m/s", 0, timer.elapsed_s, rigid, CRITERION,
-            success=False, message=str(exc), provenance=prov,
-        )  # fmt: skip
-    simulated_s = rig.model.steps_taken * rig.model.dt
-    rig.model.close()
-    return ThresholdResult(
+    search = Search(
         scenario="curb",
-        stiffness_ratio=options.stiffness_ratio,
-        threshold=round(found.threshold, 5),
         unit="m/s",
-        simulations=found.simulations,
-        wall_s=timer.elapsed_s,
-        iso16368_rigid=round(rigid, 5),
+        value_name="speed_m_per_s",
+        guess=(0.9 * rigid, 1.3 * rigid),
+        limits=(0.05, SPEED_M_PER_S.high),
+        resolution=RESOLUTION_M_PER_S[options.resolution],
+        digits=5,
         criterion=CRITERION,
-        details={
-            "simulated_s": round(simulated_s, 3),
-            "curb_height_m": curb_h,
-            "stable_at_m_per_s": found.stable_below,
-            "tipped_at_m_per_s": found.tipped_at,
-            "evaluations": [
-                {"speed_m_per_s": e.x, "margin_m": e.margin} for e in found.evaluations
-            ],
-        },
-        provenance=prov,
     )
+    rig = CurbRig(options, curb_h)
+    return searched_threshold(search, options, rig, rigid, prov, timer, {"curb_height_m": curb_h})

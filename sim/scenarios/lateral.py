@@ -17,15 +17,17 @@ from __future__ import annotations
 import math
 
 from sim import iso16368
-from sim.assembly import SETTLE_DAMPING, set_damping, settle, settled_lift
+from sim.assembly import settled_lift
 from sim.model import ExternalLoad
 from sim.scenarios.common import (
     Options,
     ThresholdResult,
     Timer,
+    lift_off_value,
+    preload_quasi_statically,
+    ramp_until_lift_off,
     scenario_provenance,
 )
-from sim.scenarios.tilt import lift_off_value
 
 RAMP_N_PER_S = {"coarse": 25.0, "normal": 5.0, "fine": 2.5}
 PRELOAD_FRACTION = 0.4
@@ -55,28 +57,15 @@ def run(options: Options) -> ThresholdResult:
         ExternalLoad(model.platform_point_local(x, y, above), lambda t: (0.0, -state["force"], 0.0))
     )
     preload = PRELOAD_FRACTION * rigid_n
-    set_damping(model, SETTLE_DAMPING)
-    steps = int(round(2.0 / model.dt))
-    for i in range(1, steps + 1):
-        state["force"] = preload * i / steps
-        model.step()
-    settle(model, 1.0)
-    samples: list[tuple[float, float]] = []
-    every = max(1, int(round(0.01 / model.dt)))
-    i = 0
-    while state["force"] < MAX_FORCE_N:
-        state["force"] += rate * model.dt
-        model.step()
-        i += 1
-        if i % every:
-            continue
-        wf = model.last_wheel_forces
-        samples.append((state["force"], wf[0] + wf[2]))
-        if samples[-1][1] <= 0.0:
-            break
+
+    def push(force_n: float) -> None:
+        state["force"] = force_n
+
+    preload_quasi_statically(model, push, preload)
+    samples = ramp_until_lift_off(model, push, preload, rate, MAX_FORCE_N)
+    force = lift_off_value(samples, 20.0)  # a line through the last 20 N
     simulated_s = model.steps_taken * model.dt
     model.close()
-    force = lift_off_value(samples, 20.0)  # the last 20 N before lift-off
     ok = math.isfinite(force)
     return ThresholdResult(
         scenario="lateral",

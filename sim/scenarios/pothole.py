@@ -19,14 +19,16 @@ from sim.assembly import set_travel_speed, settled_lift
 from sim.params import LiftParams
 from sim.scenarios.common import (
     Options,
+    Search,
     ThresholdResult,
     Timer,
     axis_through,
     lift_mass_kg,
     scenario_provenance,
+    searched_threshold,
 )
 from sim.scenarios.curb import rock
-from sim.search import Evaluation, SearchFailed, find_threshold
+from sim.search import Evaluation
 from sim.validation import ppd_points
 
 POTHOLE_SIZE_M = 0.60  # estimate (docs/model.md); square, as in the thesis's validation test
@@ -81,42 +83,16 @@ def run(options: Options) -> ThresholdResult:
     device_plan = [(device[0], device[1]), (device[0], -device[1])]
     rigid = iso16368.pothole_device_height_mm(params, device_plan, options.platform_height_m)
     prov = scenario_provenance(params, options, scenario="pothole", pothole_size_m=size)
-    rig = PotholeRig(options, size)
-    try:
-        found = find_threshold(
-            rig.simulate,
-            15.0,
-            35.0,
-            RESOLUTION_MM[options.resolution],
-            1.0,
-            POTHOLE_DEPTH_M * 1e3,
-        )
-    except (SearchFailed, ValueError) as exc:
-        rig.model.close()
-        return ThresholdResult(
-            "pothole", options.stiffness_ratio, None, "mm", 0, timer.elapsed_s, rigid, CRITERION,
-            success=False, message=str(exc), provenance=prov,
-        )  # fmt: skip
-    simulated_s = rig.model.steps_taken * rig.model.dt
-    rig.model.close()
-    return ThresholdResult(
+    search = Search(
         scenario="pothole",
-        stiffness_ratio=options.stiffness_ratio,
-        threshold=round(found.threshold, 3),
         unit="mm",
-        simulations=found.simulations,
-        wall_s=timer.elapsed_s,
-        iso16368_rigid=round(rigid, 3),
+        value_name="device_height_mm",
+        guess=(15.0, 35.0),
+        limits=(1.0, POTHOLE_DEPTH_M * 1e3),
+        resolution=RESOLUTION_MM[options.resolution],
+        digits=3,
         criterion=CRITERION,
-        details={
-            "simulated_s": round(simulated_s, 3),
-            "pothole_size_m": size,
-            "speed_m_per_s": rig.speed_m_per_s,
-            "stable_at_mm": found.stable_below,
-            "tipped_at_mm": found.tipped_at,
-            "evaluations": [
-                {"device_height_mm": e.x, "margin_m": e.margin} for e in found.evaluations
-            ],
-        },
-        provenance=prov,
     )
+    rig = PotholeRig(options, size)
+    details = {"pothole_size_m": size, "speed_m_per_s": rig.speed_m_per_s}
+    return searched_threshold(search, options, rig, rigid, prov, timer, details)

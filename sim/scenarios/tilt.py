@@ -18,15 +18,16 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from sim import iso16368
-from sim.assembly import SETTLE_DAMPING, set_damping, settle, settled_lift
+from sim.assembly import settled_lift
 from sim.model import LiftModel
 from sim.scenarios.common import (
     Options,
     ThresholdResult,
     Timer,
+    lift_off_value,
+    preload_quasi_statically,
+    ramp_until_lift_off,
     scenario_provenance,
 )
 
@@ -41,48 +42,6 @@ def _tilt_gravity(model: LiftModel, angle_rad: float) -> None:
     model.set_gravity((0.0, -g * math.sin(angle_rad), -g * math.cos(angle_rad)))
 
 
-def ramp_to_lift_off(
-    model: LiftModel, start_deg: float, rate_deg_per_s: float
-) -> tuple[float, list[tuple[float, float]]]:
-    """Tilt from start_deg at the given rate until the high-side load stays zero; return the
-    lift-off angle (deg, from a line fitted to the last samples before zero) and the samples."""
-    samples: list[tuple[float, float]] = []
-    angle = math.radians(start_deg)
-    rate = math.radians(rate_deg_per_s)
-    every = max(1, int(round(0.01 / model.dt)))
-    i = 0
-    while math.degrees(angle) < MAX_ANGLE_DEG:
-        angle += rate * model.dt
-        _tilt_gravity(model, angle)
-        model.step()
-        i += 1
-        if i % every:
-            continue
-        wf = model.last_wheel_forces
-        high = wf[0] + wf[2]
-        samples.append((math.degrees(angle), high))
-        if high <= 0.0:
-            break
-    return lift_off_value(samples, 0.3), samples
-
-
-def lift_off_value(samples: list[tuple[float, float]], window_width: float) -> float:
-    """Control value (angle, force) where the high-side load reaches zero: a least-squares line
-    through the positive-load samples of the last `window_width` (at least 5, else the last 20),
-    extrapolated to zero load; NaN if the load never reached zero."""
-    arr = np.array(samples)
-    if len(arr) < 3 or arr[-1, 1] > 0.0:
-        return float("nan")
-    positive = arr[arr[:, 1] > 0.0]
-    window = positive[positive[:, 0] >= positive[-1, 0] - window_width]
-    if len(window) < 5:
-        window = positive[-20:]
-    slope, intercept = np.polyfit(window[:, 0], window[:, 1], 1)
-    if slope >= 0:
-        return float(arr[-1, 0])
-    return float(-intercept / slope)
-
-
 def run(options: Options) -> ThresholdResult:
     timer = Timer()
     params = options.params(loads=True, high_friction=True)
@@ -92,14 +51,13 @@ def run(options: Options) -> ThresholdResult:
         rate = float(options.extra["ramp_deg_per_s"])
     model = settled_lift(params, options.platform_height_m, options.time_step_s)
     pre = PRE_ANGLE_FRACTION * rigid_deg
-    # quasi-static pre-tilt: gravity turned in 2 s with settling damping on, then settle
-    set_damping(model, SETTLE_DAMPING)
-    steps = int(round(2.0 / model.dt))
-    for i in range(1, steps + 1):
-        _tilt_gravity(model, math.radians(pre) * i / steps)
-        model.step()
-    settle(model, 1.0)
-    angle, samples = ramp_to_lift_off(model, pre, rate)
+
+    def tilt_to(angle_deg: float) -> None:
+        _tilt_gravity(model, math.radians(angle_deg))
+
+    preload_quasi_statically(model, tilt_to, pre)
+    samples = ramp_until_lift_off(model, tilt_to, pre, rate, MAX_ANGLE_DEG)
+    angle = lift_off_value(samples, 0.3)  # a line through the last 0.3 deg
     simulated_s = model.steps_taken * model.dt
     model.close()
     prov = scenario_provenance(

@@ -150,7 +150,7 @@ def test_curb_threshold_converges_when_the_time_step_halves() -> None:
     half = threshold("curb", 1.0, time_step_s=5e-4)
     assert abs(half["threshold"] - full["threshold"]) < max(2 * 0.005, 0.01 * full["threshold"])
     details = full["details"]
-    assert details["tipped_at_m_per_s"] - details["stable_at_m_per_s"] <= 0.0101
+    assert details["tipped_speed_m_per_s"] - details["stable_speed_m_per_s"] <= 0.0101
     assert full["simulations"] <= 12  # bracket + Brent, not ~8 bisections after a scan
 
 
