@@ -164,6 +164,9 @@ except ImportError:  # pragma: no cover - during development of the service
 if register is not None:
     register(app)
 
+from cli.scenarios import register as register_scenarios  # noqa: E402
+
+register_scenarios(app)
 register_loop(app)  # synth, check, diagnose (measured data, issue 6)
 
 

@@ -18,12 +18,13 @@ raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an 
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pybullet
@@ -80,7 +81,12 @@ def quat_y(angle: float) -> tuple[float, float, float, float]:
 
 
 def quat_matrix(q: tuple[float, ...]) -> tuple[float, ...]:
-    """Row-major 3x3 rotation of a unit quaternion (x, y, z, w)."""
+    """Row-major 3x3 rotation of a unit quaternion (x, y, z, w) (Bullet's own, in C)."""
+    return _matrix_from_quaternion(q)  # type: ignore[no-any-return]
+
+
+def quat_matrix_py(q: tuple[float, ...]) -> tuple[float, ...]:
+    """The same rotation in Python (reference for the test of quat_matrix)."""
     x, y, z, w = q
     xx, yy, zz, xy, xz, yz, wx, wy, wz = (
         x * x,
@@ -121,6 +127,32 @@ def mul_t(m: tuple[float, ...], v: Vec) -> Vec:
         m[1] * v[0] + m[4] * v[1] + m[7] * v[2],
         m[2] * v[0] + m[5] * v[1] + m[8] * v[2],
     )
+
+
+_matrix_from_quaternion = pybullet.getMatrixFromQuaternion
+
+
+TORQUE_CONTROL = pybullet.TORQUE_CONTROL
+WORLD_FRAME = pybullet.WORLD_FRAME
+
+
+class RawBullet:
+    """The pybullet calls of the step loop bound to one client. BulletClient's __getattr__ builds
+    a functools.partial on every attribute access, which cost ~5 us per call at ~20 calls a step
+    (benchmarks/realtime_factor.py)."""
+
+    def __init__(self, client_id: int):
+        def bind(name: str) -> Callable[..., Any]:
+            return functools.partial(getattr(pybullet, name), physicsClientId=client_id)
+
+        self.getBasePositionAndOrientation = bind("getBasePositionAndOrientation")
+        self.getBaseVelocity = bind("getBaseVelocity")
+        self.getLinkStates = bind("getLinkStates")
+        self.getJointState = bind("getJointState")
+        self.setJointMotorControl2 = bind("setJointMotorControl2")
+        self.applyExternalForce = bind("applyExternalForce")
+        self.applyExternalTorque = bind("applyExternalTorque")
+        self.stepSimulation = bind("stepSimulation")
 
 
 @dataclass
@@ -240,7 +272,7 @@ class LiftModel:
         platform_height_m: float,
         time_step_s: float = 1e-3,
         road: terrain_mod.Plane | terrain_mod.Profile | None = None,
-        solver_iterations: int = 50,
+        solver_iterations: int = 30,
         effects: Sequence[ModelEffect] = (),
     ):
         self.params = params
@@ -255,9 +287,11 @@ class LiftModel:
         self.external_loads: list[ExternalLoad] = []
         self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
+        self.steps_taken = 0  # every step since construction, settling included (never restored)
         self.height_error_m = 0.0  # requested minus reached platform height after settling
         with _stdout_silenced():
             self.p = BulletClient(connection_mode=pybullet.DIRECT)
+        self.raw = RawBullet(self.p._client)
         self.p.setPhysicsEngineParameter(
             fixedTimeStep=self.dt,
             numSolverIterations=solver_iterations,
@@ -425,6 +459,13 @@ class LiftModel:
             local = mul_t(quat_matrix(self._inertia_frame(name, self.act_axis_local)), local)
         return local
 
+    def platform_point_local(self, x_m: float, y_m: float, above_floor_m: float) -> Vec:
+        """A platform-fixed point given by its assembly-time world x, y and its height above the
+        platform floor, in the platform's frame (for ExternalLoad.point_on_platform_m)."""
+        return self._local_from_world(
+            "main_platform_and_extension", (x_m, y_m, self.floor_z_build + above_floor_m)
+        )
+
     def _prepare_forces(self) -> None:
         """Body-fixed points of every force element, relative to the CMs, at assembly."""
         g = self.params.geometry
@@ -438,6 +479,8 @@ class LiftModel:
         ]
         self.wheel_radius = r_w
         self.wheel_law = self.params.contact_law(1)
+        self.stick_k = self.params.road_stick_stiffness or 0.0
+        self.stick_anchor: list[Vec | None] = [None, None, None, None]
         self.ppd_law = self.params.contact_law(3)
         self.roller_base_law = self.params.contact_law(4)
         self.roller_platform_law = self.params.contact_law(5)
@@ -476,6 +519,7 @@ class LiftModel:
         px, pz = piv["rt4"]
         self.platform_pin_local = self._local_from_world(plat, (px, 0.0, pz))
         floor = pz + self.kin.floor_offset
+        self.floor_z_build = floor
         self.floor_local = self._local_from_world(plat, (px, 0.0, floor))
         self.stop_z_base = (
             self.kin.height_for_theta(self.kin.theta0) - self.kin.floor_offset - base_cm[2]
@@ -488,6 +532,7 @@ class LiftModel:
         self.stop_k, self.stop_c = stop["k_N_per_m"], stop["c_N_s_per_m"]
         self.i_outer1 = self.link_index["outer_scissor_frame_1"]
         self.i_outer4 = self.link_index["outer_scissor_frame_4"]
+        self.link_triplet = [self.i_outer1, self.i_outer4, self.link_index[plat]]
         self.i_platform = self.link_index[plat]
         self._probe_effective_masses()
 
@@ -574,22 +619,23 @@ class LiftModel:
 
     # ------------------------------------------------------------------ state
     def _base_state(self, body: int) -> BodyState:
-        c, q = self.p.getBasePositionAndOrientation(body)
-        v, w = self.p.getBaseVelocity(body)
-        return BodyState(c, quat_matrix(q), v, w, q)
+        c, q = self.raw.getBasePositionAndOrientation(body)
+        v, w = self.raw.getBaseVelocity(body)
+        return BodyState(c, _matrix_from_quaternion(q), v, w, q)
 
     def _link_states(self) -> list[BodyState]:
-        states = self.p.getLinkStates(
+        states = self.raw.getLinkStates(
             self.scissor_id,
-            [self.i_outer1, self.i_outer4, self.i_platform],
+            self.link_triplet,
             computeLinkVelocity=1,
             computeForwardKinematics=1,
         )
-        return [BodyState(s[0], quat_matrix(s[1]), s[6], s[7], s[1]) for s in states]
+        m = _matrix_from_quaternion
+        return [BodyState(s[0], m(s[1]), s[6], s[7], s[1]) for s in states]
 
     # ------------------------------------------------------------------ one step
     def step(self) -> None:
-        p = self.p
+        p = self.raw
         base = self._base_state(self.base_id)
         inner1 = self._base_state(self.scissor_id)
         outer1, outer4, plat = self._link_states()
@@ -617,7 +663,7 @@ class LiftModel:
         f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
         for effect in self.effects:
             f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
-        p.setJointMotorControl2(self.scissor_id, self.boom_joint, p.TORQUE_CONTROL, force=f_act)
+        p.setJointMotorControl2(self.scissor_id, self.boom_joint, TORQUE_CONTROL, force=f_act)
 
         for body, link, acc, cm in (
             (self.base_id, -1, acc_base, base.c),
@@ -626,8 +672,8 @@ class LiftModel:
             (self.scissor_id, self.i_outer4, acc_o4, outer4.c),
             (self.scissor_id, self.i_platform, acc_pl, plat.c),
         ):
-            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, p.WORLD_FRAME)
-            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), p.WORLD_FRAME)
+            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, WORLD_FRAME)
+            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), WORLD_FRAME)
 
         if self.record is not None:
             _, vs = plat.point(self.sensor_local)
@@ -637,6 +683,7 @@ class LiftModel:
             )
         p.stepSimulation()
         self.t += self.dt
+        self.steps_taken += 1
 
     # ------------------------------------------------------------------ force elements
     def _wheels(self, base: BodyState, acc: Accumulator) -> None:
@@ -658,8 +705,15 @@ class LiftModel:
             )
             wf[i] = fn
             vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
-            ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
+            if self.stick_k > 0.0:
+                ft = self._stick_friction(i, pt, vt, n, fn, law.mu_static)
+            else:
+                ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
             acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
+        if self.stick_k > 0.0:
+            for i in range(4):
+                if wf[i] == 0.0:
+                    self.stick_anchor[i] = None
 
     def _ppd(self, base: BodyState, acc: Accumulator) -> None:
         law = self.ppd_law
@@ -684,6 +738,29 @@ class LiftModel:
             v[1] + w[2] * rel[0] - w[0] * rel[2],
             v[2] + w[0] * rel[1] - w[1] * rel[0],
         )
+
+    def _stick_friction(self, i: int, pt: Vec, vt: Vec, n: Vec, fn: float, mu: float) -> Vec:
+        """Elastic stiction (a bristle anchored where the tyre first touched): F_t = -k u - c v_t,
+        |F_t| <= mu N; past the limit the anchor slides with the tyre (Dahl-type stick-slip)."""
+        k = self.stick_k
+        c = 2.0 * 0.7 * math.sqrt(k * self.m_wheel[0]) if self.m_wheel else 0.0
+        anchor = self.stick_anchor[i]
+        if anchor is None:
+            anchor = pt
+        u = (pt[0] - anchor[0], pt[1] - anchor[1], pt[2] - anchor[2])
+        un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2]
+        u = (u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2])
+        c_eff = c / (1.0 + c * self.dtm_wheel)
+        f = tuple(-k * u[j] - c_eff * vt[j] for j in range(3))
+        mag = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        limit = mu * fn
+        if mag > limit > 0.0:  # slip: cap the force and drag the anchor to match it
+            s = limit / mag
+            f = (f[0] * s, f[1] * s, f[2] * s)
+            ue = tuple(-f[j] / k for j in range(3))
+            anchor = (pt[0] - ue[0], pt[1] - ue[1], pt[2] - ue[2])
+        self.stick_anchor[i] = anchor
+        return f  # type: ignore[return-value]
 
     def _friction(self, vt: Vec, fn: float, mu_s: float, mu_d: float, stop: float) -> Vec:
         speed = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
@@ -805,6 +882,35 @@ class LiftModel:
         acc_b.add((-f[0], -f[1], -f[2]), pp, base.c)
 
     # ------------------------------------------------------------------ queries
+    def snapshot(self) -> dict[str, Any]:
+        """The whole state (PyBullet's and ours) for `restore`: one settled lift serves many runs
+        of a threshold search. Bit-identical continuation is tested."""
+        return {
+            "bullet": self.p.saveState(),
+            "t": self.t,
+            "piston": self.piston,
+            "piston_rate": self.piston_rate,
+            "gravity": self.gravity,
+            "last_wheel_forces": list(self.last_wheel_forces),
+            "last_ext_force": self.last_ext_force,
+            "stick_anchor": list(self.stick_anchor),
+            "ppd_points_local": list(self.ppd_points_local),
+            "n_loads": len(self.external_loads),
+        }
+
+    def restore(self, snap: dict[str, Any]) -> None:
+        self.p.restoreState(stateId=snap["bullet"])
+        self.t = snap["t"]
+        self.piston = snap["piston"]
+        self.piston_rate = snap["piston_rate"]
+        self.set_gravity(snap["gravity"])
+        self.last_wheel_forces = list(snap["last_wheel_forces"])
+        self.last_ext_force = snap["last_ext_force"]
+        self.stick_anchor = list(snap["stick_anchor"])
+        self.ppd_points_local = list(snap["ppd_points_local"])
+        del self.external_loads[snap["n_loads"] :]
+        self.record = None
+
     def set_gravity(self, g: Vec) -> None:
         self.gravity = g
         self.p.setGravity(*g)

@@ -65,14 +65,14 @@ class ResponseSimulator:
         self.model = build_test(test, params, speed_m_per_s, time_step_s)
         self._state = self.model.p.saveState()
         self._piston = self.model.piston
+        self._stick = list(getattr(self.model, "stick_anchor", []))  # Python-side contact state
         self.runs = 0
         self._tilt_stiffness: float | None = None
 
     def run(self, effects: Sequence[ModelEffect] = ()) -> SimulatedResponse:
         started = time.perf_counter()
         model = self.model
-        model.p.restoreState(stateId=self._state)
-        model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
+        self._restore()
         model.effects = tuple(effects)
         model.record = Record()
         steps = int(round(self.duration_s / self.time_step_s))
@@ -102,6 +102,13 @@ class ResponseSimulator:
             t, accel, ok, message if ok else "simulation diverged", time.perf_counter() - started
         )
 
+    def _restore(self) -> None:
+        model = self.model
+        model.p.restoreState(stateId=self._state)
+        model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
+        if self._stick:
+            model.stick_anchor = list(self._stick)
+
     def tilt_stiffness(self, torque_N_m: float = 4000.0) -> float:
         """Static stiffness of the stack's tilt relative to the chassis, N m/rad: apply a torque
         pair of +-torque_N_m from the settled state, settle, and difference the tilts."""
@@ -110,8 +117,7 @@ class ResponseSimulator:
             for sign in (1.0, -1.0):
                 probe = ExternalTorqueProbe(sign * torque_N_m)
                 model = self.model
-                model.p.restoreState(stateId=self._state)
-                model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
+                self._restore()
                 zero_velocities(model)
                 model.effects = (probe,)
                 settle(model, 1.5, ke_tol_j=1e-5)
