@@ -44,6 +44,7 @@ UNEXPLAINED_NRMSE = (
 MAX_EFFECTS = 2
 SHORTLIST = 2
 MIN_SCORE = 0.03
+MIN_HELDOUT_IMPROVEMENT = 0.10  # lower 95 % bound of the held-out SSE reduction to accept
 ALIGN_RANGE_S = (-0.02, 0.06)
 RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal value
     ("stiffness_ratio_factor", "stiffness_ratio", 0.7, 1.4),
@@ -385,7 +386,9 @@ def fit_candidate(
     candidate.heldout = held
     candidate.checks = {
         "information_criterion_improves": bool(delta_ic < ACCEPT_DELTA_IC),
-        "heldout_improvement_ci_excludes_zero": bool(held["improvement_ci95"][0] > 0.0),
+        "heldout_improvement_ci_excludes_zero": bool(
+            held["improvement_ci95"][0] > MIN_HELDOUT_IMPROVEMENT
+        ),
         "parameter_ci_excludes_null": bool(size_ok),
         "parameter_plausible": bool(plausible),
     }
