@@ -305,7 +305,7 @@ def screen(
     sse0 = float(np.dot(r0, r0))
     out = []
     for name, effect in LIBRARY.items():
-        if name in exclude:
+        if name in exclude or not effect.signature_present(metrics):
             continue
         plist = effect.parameters_for("accelerometer")
         probe = _probe_values(effect, metrics)

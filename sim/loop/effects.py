@@ -64,6 +64,11 @@ class CandidateEffect:
     def sensor(self, accel: np.ndarray, values: dict[str, float]) -> np.ndarray:
         return accel
 
+    def signature_present(self, metrics: dict[str, Any]) -> bool:
+        """Whether the residual shows this effect's signature where it is a sharp test (most
+        signatures are judged by the screening fit itself; see StructuralModeEffect)."""
+        return True
+
     def describe(self) -> dict[str, Any]:
         return {
             "effect": self.name,
@@ -167,6 +172,12 @@ class StructuralModeEffect(CandidateEffect):
         Parameter("modal_mass_kg", 0.0, 150.0, 30.0, (1.0, 120.0)),
         Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False),
     )
+
+    def signature_present(self, metrics: dict[str, Any]) -> bool:
+        """An extra mode is a spectral peak the model lacks: without one it is not screened."""
+        low, high = self.parameters[1].low, self.parameters[1].high
+        peaks = metrics.get("accel_x", {}).get("missing_peaks", [])
+        return any(low <= p["frequency_hz"] <= high for p in peaks)
 
     def elements(self, values, context):  # type: ignore[no-untyped-def]
         return [
