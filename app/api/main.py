@@ -8,7 +8,7 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from app.api import errors
+from app.api import dashboard, errors
 from app.api.routes import router
 from app.api.security import BodySizeLimit
 from app.settings import Settings, get_settings
@@ -49,6 +49,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessions = make_sessionmaker(engine)
     errors.install(app)
     app.include_router(router)
+    app.include_router(dashboard.router)
+    app.include_router(dashboard.assets)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     frontend = settings.frontend_dir
     if (frontend / "index.html").is_file():

@@ -66,6 +66,7 @@ def _request(body: SweepIn) -> sweeps.SweepRequest:
 
 def _sweep_out(session: Session, items: list[Sweep]) -> list[SweepOut]:
     counts = sweeps.progress(session, [s.id for s in items])
+    ratios = sweeps.stiffness_ratios(session, [s.id for s in items])
     out = []
     for sweep in items:
         p = counts.get(sweep.id, sweeps.Progress())
@@ -77,12 +78,37 @@ def _sweep_out(session: Session, items: list[Sweep]) -> list[SweepOut]:
                 scenario=sweep.scenario,
                 batch_id=sweep.batch_id,
                 options=sweep.options,
+                stiffness_ratios=ratios.get(sweep.id, []),
                 progress=ProgressOut(**p.__dict__),
                 created_at=sweep.created_at,
                 cancelled_at=sweep.cancelled_at,
             )
         )
     return out
+
+
+def result_rows(session: Session, sweep_id: int) -> list[ResultOut]:
+    """The computed points of a sweep in stiffness-ratio order (also drawn by app.api.figures)."""
+    return [
+        ResultOut(
+            stiffness_ratio=job.stiffness_ratio,
+            threshold=result.threshold,
+            unit=result.unit,
+            simulations=result.simulations,
+            wall_s=result.wall_s,
+            iso16368_rigid=result.iso16368_rigid,
+            success=result.success,
+            message=result.message,
+            result_id=result.id,
+            job_id=job.id,
+            reused=job.reused,
+            has_timeseries=has_series,
+            metrics=result.payload.get("metrics"),
+            provenance=result.payload.get("provenance"),
+        )
+        for job, result, has_series in sweeps.sweep_points(session, sweep_id)
+        if result is not None
+    ]
 
 
 @router.post("/sweeps", status_code=status.HTTP_201_CREATED, response_model=SweepOut)
@@ -157,26 +183,7 @@ def read_results(
 ) -> Any:
     """The computed points in stiffness-ratio order; `?format=csv` for a spreadsheet."""
     with transaction(sessions) as session:
-        rows = [
-            ResultOut(
-                stiffness_ratio=job.stiffness_ratio,
-                threshold=result.threshold,
-                unit=result.unit,
-                simulations=result.simulations,
-                wall_s=result.wall_s,
-                iso16368_rigid=result.iso16368_rigid,
-                success=result.success,
-                message=result.message,
-                result_id=result.id,
-                job_id=job.id,
-                reused=job.reused,
-                has_timeseries=has_series,
-                metrics=result.payload.get("metrics"),
-                provenance=result.payload.get("provenance"),
-            )
-            for job, result, has_series in sweeps.sweep_points(session, sweep_id)
-            if result is not None
-        ]
+        rows = result_rows(session, sweep_id)
     if format == "json":
         return rows
     buffer = io.StringIO()

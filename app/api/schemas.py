@@ -146,6 +146,7 @@ class SweepOut(BaseModel):
     scenario: str
     batch_id: int | None
     options: dict[str, Any]
+    stiffness_ratios: list[float]
     progress: ProgressOut
     created_at: UtcDateTime
     cancelled_at: UtcDateTime | None

@@ -131,6 +131,21 @@ def progress(session: Session, sweep_ids: Sequence[int]) -> dict[int, Progress]:
     return {i: Progress(total=sum(c.values()), **c) for i, c in counts.items()}
 
 
+def stiffness_ratios(session: Session, sweep_ids: Sequence[int]) -> dict[int, list[float]]:
+    """Each sweep's stiffness ratios in ascending order, in one query."""
+    out: dict[int, list[float]] = {i: [] for i in sweep_ids}
+    if not sweep_ids:
+        return out
+    stmt = (
+        select(Job.sweep_id, Job.stiffness_ratio)
+        .where(Job.sweep_id.in_(sweep_ids))
+        .order_by(Job.sweep_id, Job.stiffness_ratio, Job.id)
+    )
+    for sweep_id, ratio in session.execute(stmt):
+        out[sweep_id].append(float(ratio))
+    return out
+
+
 def sweep_status(sweep: Sweep, p: Progress) -> str:
     """queued | running | done | failed | cancelled, derived from the jobs."""
     if sweep.cancelled_at is not None:
@@ -195,3 +210,10 @@ def get_timeseries(session: Session, result_id: int) -> Timeseries:
             raise NotFound("result", result_id)
         raise NotFound("time series of result", result_id)
     return series
+
+
+def get_result(session: Session, result_id: int) -> Result:
+    result = session.get(Result, result_id)
+    if result is None:
+        raise NotFound("result", result_id)
+    return result

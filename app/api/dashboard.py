@@ -1,0 +1,155 @@
+"""Routes the dashboard needs beyond the sweep API: input limits, figures, the local plotly.js.
+
+Figures are Plotly figure JSON built by app.api.figures from stored rows; the page only draws them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+from typing import Annotated, Any
+
+import plotly
+from fastapi import APIRouter, Query, Response
+from fastapi.responses import FileResponse
+from pydantic import BaseModel
+
+from app.api import figures
+from app.api.deps import SessionsDep
+from app.api.routes import ERROR_RESPONSES, RowId, result_rows
+from app.api.schemas import COUNT_RANGES, FIELD_RANGES, MAX_FORCE_CSV_CHARS
+from app.store import sweeps
+from app.store.db import transaction
+from sim import limits
+from sim.limits import InputError
+
+router = APIRouter(prefix="/api", responses=ERROR_RESPONSES)
+assets = APIRouter(include_in_schema=False)
+MAX_OVERLAID_SWEEPS = 8
+PLOTLY_JS = FilePath(plotly.__file__).parent / "package_data" / "plotly.min.js"
+RESOLUTIONS = ["coarse", "normal", "fine"]
+OPTION_SCOPES = {  # which sweeps an option applies to (app.api.schemas.SweepIn enforces the same)
+    "platform_height_m": {"kinds": ["threshold", "response"]},
+    "loads": {"kinds": ["threshold", "response"]},
+    "time_step_s": {"kinds": ["threshold", "response"]},
+    "resolution": {"kinds": ["threshold"]},
+    "speed_m_per_s": {"kinds": ["threshold", "response"]},
+    "drop_height_m": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
+    "force_csv": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
+    "duration_s": {"kinds": ["response"]},
+}
+
+
+class RangeOut(BaseModel):
+    low: float
+    high: float
+    unit: str
+    text: str
+
+
+class LimitsOut(BaseModel):
+    """Everything the page validates against: the same numbers and wording as the API's 422s."""
+
+    ranges: dict[str, RangeOut]
+    counts: dict[str, RangeOut]
+    scenarios: list[str]
+    response_tests: list[str]
+    resolutions: list[str]
+    options: dict[str, dict[str, list[str]]]
+    max_overlaid_sweeps: int
+    max_force_csv_chars: int
+    messages: dict[str, str]
+
+
+class FigureOut(BaseModel):
+    """A Plotly figure (`Plotly.newPlot(element, figure.data, figure.layout)`)."""
+
+    data: list[dict[str, Any]]
+    layout: dict[str, Any]
+
+
+def _range(r: limits.Range) -> RangeOut:
+    return RangeOut(low=r.low, high=r.high, unit=r.unit, text=r.describe())
+
+
+def _figure_response(fig: Any) -> Response:
+    return Response(fig.to_json(), media_type="application/json")
+
+
+@router.get("/limits", response_model=LimitsOut)
+def read_limits() -> LimitsOut:
+    """Allowed ranges of every sweep input (from sim.limits) and the 422 message formats."""
+    return LimitsOut(
+        ranges={name: _range(r) for name, r in FIELD_RANGES.items()},
+        counts={name: _range(r) for name, r in COUNT_RANGES.items()},
+        scenarios=list(limits.SCENARIOS),
+        response_tests=list(limits.RESPONSE_TESTS),
+        resolutions=RESOLUTIONS,
+        options=OPTION_SCOPES,
+        max_overlaid_sweeps=MAX_OVERLAID_SWEEPS,
+        max_force_csv_chars=MAX_FORCE_CSV_CHARS,
+        messages={
+            "range": "{field}={value} is outside the allowed range {allowed}",
+            "count": "{field} must have {allowed} items (got {count})",
+        },
+    )
+
+
+def _sweep_data(sweep_ids: list[int], sessions: SessionsDep) -> list[figures.SweepData]:
+    with transaction(sessions) as session:
+        out = []
+        for sweep_id in sweep_ids:
+            sweep = sweeps.get_sweep(session, sweep_id)
+            rows = [r.model_dump() for r in result_rows(session, sweep_id)]
+            out.append(figures.SweepData(sweep.id, sweep.kind, sweep.scenario, sweep.options, rows))
+        return out
+
+
+@router.get("/sweeps/{sweep_id}/figure", response_model=FigureOut)
+def sweep_figure(sweep_id: RowId, sessions: SessionsDep) -> Response:
+    """The sweep's threshold against stiffness ratio (thesis Figs. 14-22) as Plotly JSON."""
+    return _figure_response(figures.sweeps_figure(_sweep_data([sweep_id], sessions)))
+
+
+@router.get("/figures/sweeps", response_model=FigureOut)
+def overlaid_sweeps_figure(
+    sessions: SessionsDep,
+    ids: Annotated[
+        list[int],
+        Query(min_length=1, max_length=MAX_OVERLAID_SWEEPS, description="sweep ids to overlay"),
+    ],
+) -> Response:
+    """Several sweeps of one scenario (or response test kind) in one figure."""
+    for position, sweep_id in enumerate(ids):
+        if not 1 <= sweep_id <= 2**31 - 1:
+            raise InputError(f"ids[{position}]", sweep_id, "1..2147483647")
+    unique = list(dict.fromkeys(ids))
+    return _figure_response(figures.sweeps_figure(_sweep_data(unique, sessions)))
+
+
+@router.get("/results/{result_id}/figure", response_model=FigureOut)
+def result_figure(result_id: RowId, sessions: SessionsDep) -> Response:
+    """A run's stored time series (accelerations x, y, z; input force) as in thesis Figs. 10-12."""
+    with transaction(sessions) as session:
+        result = sweeps.get_result(session, result_id)
+        series = sweeps.get_timeseries(session, result_id)
+        payload = result.payload or {}
+        target = payload.get("test") or payload.get("scenario") or "?"
+        fig = figures.run_figure(
+            result.kind,
+            str(target),
+            result.stiffness_ratio,
+            payload.get("metrics"),
+            series.columns,
+            series.data,
+        )
+    return _figure_response(fig)
+
+
+@assets.get("/vendor/plotly.min.js")
+def plotly_js() -> FileResponse:
+    """The plotly.js bundled with the installed plotly package (no CDN: labs are often offline)."""
+    return FileResponse(
+        PLOTLY_JS,
+        media_type="text/javascript",
+        headers={"Cache-Control": "public, max-age=3600"},
+    )

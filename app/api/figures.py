@@ -1,0 +1,599 @@
+"""Plotly figures of stored results, built server-side and drawn by the dashboard's plotly.js.
+
+Sweep figures follow the thesis's Figs. 14-22 (threshold against bushing stiffness ratio on a log
+axis, the thesis model's values as markers, the ISO 16368 rigid value as a reference); run
+figures follow Figs. 10-12 (platform accelerations x, y, z; the input force of a fall arrest).
+Pure functions of stored rows: nothing here simulates.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from sim.limits import STIFFNESS_RATIO, InputError
+
+RATIO_AXIS = "Bushing stiffness ratio SR (–)"
+RATIO_TICKS = [0.05, 0.1, 0.2, 0.5, 1, 2, 5, 10, 20]
+FONT = {"size": 14}
+SWEEP_COLOURS = ["#1f5fa8", "#c2410c", "#15803d", "#7e22ce", "#a16207", "#0e7490"]
+THESIS_NAME = "Hartsell (2010) ADAMS model"
+UNIT_FACTORS = {  # (from, to): factor; thesis values are converted into the result's unit
+    ("deg", "rad"): math.pi / 180,
+    ("rad", "deg"): 180 / math.pi,
+    ("mm", "m"): 1e-3,
+    ("m", "mm"): 1e3,
+    ("N", "kN"): 1e-3,
+    ("kN", "N"): 1e3,
+}
+
+
+@dataclass(frozen=True)
+class ScenarioFigure:
+    """How one threshold scenario is drawn: its quantity and the thesis's figure and values."""
+
+    label: str
+    thesis_key: str
+    thesis_unit: str
+    thesis_figure: str
+
+
+SCENARIOS = {
+    "tilt": ScenarioFigure("Tilt-table rollover angle", "tilt_table_rollover_deg", "deg", "14"),
+    "lateral": ScenarioFigure("Lateral force at rollover", "lateral_force_rollover_N", "N", "16"),
+    "curb": ScenarioFigure(
+        "Curb impact tip-over speed", "curb_impact_tipover_speed_m_per_s", "m/s", "18"
+    ),
+    "pothole": ScenarioFigure(
+        "Pothole protection device height at rollover",
+        "pothole_device_height_rollover_mm",
+        "mm",
+        "20",
+    ),
+    "fall-arrest": ScenarioFigure(
+        "Rear wheel lift in fall arrest", "fall_arrest_rear_wheel_lift", "", "22"
+    ),
+}
+# Response sweeps (curb and pothole validation runs): the metrics drawn, with the thesis's keys.
+VALIDATION_KEYS = {"curb": "curb_impact", "pothole": "pothole"}  # thesis_results.json's names
+RESPONSE_METRICS = [
+    ("pitch_frequency_hz", "Pitch frequency", "Hz", "pitch_frequency_Hz"),
+    ("log_decrement", "Log decrement of pitch", "–", "log_decrement"),
+]
+
+
+@dataclass
+class SweepData:
+    """One sweep as stored: its identity and the rows of GET /api/sweeps/{id}/results."""
+
+    sweep_id: int
+    kind: str
+    scenario: str
+    options: dict[str, Any] = field(default_factory=dict)
+    rows: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        shown = ", ".join(f"{k} {v}" for k, v in sorted(self.options.items()) if k != "force_csv")
+        return f"sweep {self.sweep_id}: {self.scenario}" + (f" ({shown})" if shown else "")
+
+
+@lru_cache(maxsize=1)
+def thesis_results() -> dict[str, Any]:
+    """sim/data/thesis_results.json: the thesis model's stated values (package data)."""
+    text = (resources.files("sim") / "data" / "thesis_results.json").read_text()
+    return json.loads(text)  # type: ignore[no-any-return]
+
+
+def convert(value: float, from_unit: str, to_unit: str) -> float | None:
+    """value in to_unit, or None if the units are unrelated."""
+    if from_unit == to_unit:
+        return value
+    factor = UNIT_FACTORS.get((from_unit, to_unit))
+    return None if factor is None else value * factor
+
+
+def thesis_points(scenario: str, unit: str) -> tuple[list[float], list[float]]:
+    """The thesis model's (stiffness ratio, threshold) pairs for a scenario, in `unit`."""
+    spec = SCENARIOS[scenario]
+    values = thesis_results()["thresholds"].get(spec.thesis_key) or {}
+    xs, ys = [], []
+    for key, value in values.items():
+        try:
+            ratio = float(key)
+        except ValueError:
+            continue  # "trend", "values"
+        converted = convert(float(value), spec.thesis_unit, unit)
+        if converted is not None:
+            xs.append(ratio)
+            ys.append(converted)
+    return xs, ys
+
+
+def provenance_cells(row: dict[str, Any]) -> list[Any]:
+    """What produced a point, for its hover: result, cost, code, parameters, step, engine."""
+    prov = row.get("provenance") or {}
+    return [
+        row.get("result_id"),
+        row.get("simulations") if row.get("simulations") is not None else "–",
+        f"{row['wall_s']:.1f}" if isinstance(row.get("wall_s"), int | float) else "–",
+        prov.get("code_version", "unknown"),
+        str(prov.get("params_hash", "unknown"))[:12],
+        prov.get("time_step_s", "–"),
+        prov.get("engine", "unknown"),
+        "reused" if row.get("reused") else "computed",
+    ]
+
+
+def hover(quantity: str, unit: str, sweep_name: str) -> str:
+    return (
+        "SR %{x:.3g}<br>" + f"{quantity} %{{y:.4g}} {unit}<br>"
+        "result %{customdata[0]} (%{customdata[7]}): %{customdata[1]} simulation(s), "
+        "%{customdata[2]} s<br>code %{customdata[3]}<br>params %{customdata[4]}, "
+        "dt %{customdata[5]} s<br>%{customdata[6]}" + f"<extra>{sweep_name}</extra>"
+    )
+
+
+def _base_layout(fig: go.Figure, title: str) -> None:
+    fig.update_layout(
+        title={"text": title, "x": 0.01, "xanchor": "left"},
+        template="plotly_white",
+        font=FONT,
+        hovermode="closest",
+        legend={"orientation": "h", "y": -0.18, "x": 0, "yanchor": "top"},
+        margin={"l": 70, "r": 20, "t": 60, "b": 40},
+    )
+
+
+def _ratio_axis(fig: go.Figure, **where: Any) -> None:
+    fig.update_xaxes(
+        type="log",
+        title_text=RATIO_AXIS,
+        tickvals=RATIO_TICKS,
+        ticktext=[f"{t:g}" for t in RATIO_TICKS],
+        range=[math.log10(STIFFNESS_RATIO.low) - 0.05, math.log10(STIFFNESS_RATIO.high) + 0.05],
+        showgrid=True,
+        **where,
+    )
+
+
+def _failed_note(fig: go.Figure, sweeps: Sequence[SweepData]) -> None:
+    failed = [
+        f"sweep {s.sweep_id} SR {r['stiffness_ratio']:g}: {r.get('message') or 'failed'}"
+        for s in sweeps
+        for r in s.rows
+        if not r.get("success")
+    ]
+    if failed:
+        shown = failed[:4] + ([f"… and {len(failed) - 4} more"] if len(failed) > 4 else [])
+        fig.add_annotation(
+            text="Not drawn (no result):<br>" + "<br>".join(shown),
+            xref="paper",
+            yref="paper",
+            x=0.01,
+            y=0.98,
+            xanchor="left",
+            yanchor="top",
+            showarrow=False,
+            align="left",
+            bgcolor="rgba(255,255,255,0.85)",
+            bordercolor="#b91c1c",
+            font={"color": "#7f1d1d", "size": 12},
+        )
+
+
+def sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
+    """Threshold (or, for response sweeps, pitch frequency) against stiffness ratio, overlaid."""
+    if not sweeps:
+        raise InputError("ids", [], "at least one sweep")
+    kinds = {s.kind for s in sweeps}
+    if len(kinds) > 1:
+        raise InputError("ids", [s.sweep_id for s in sweeps], "sweeps of one kind")
+    if kinds == {"response"}:
+        return response_sweeps_figure(sweeps)
+    return threshold_sweeps_figure(sweeps)
+
+
+def threshold_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
+    scenarios = {s.scenario for s in sweeps}
+    if len(scenarios) > 1 or not scenarios <= set(SCENARIOS):
+        raise InputError(
+            "ids", [s.sweep_id for s in sweeps], "threshold sweeps of one scenario to overlay"
+        )
+    scenario = scenarios.pop()
+    spec = SCENARIOS[scenario]
+    units = {r["unit"] for s in sweeps for r in s.rows if r.get("success") and r.get("unit")}
+    if len(units) > 1:
+        raise InputError(
+            "ids", [s.sweep_id for s in sweeps], "sweeps whose thresholds share a unit"
+        )
+    unit = units.pop() if units else spec.thesis_unit
+    fig = go.Figure()
+    for index, sweep in enumerate(sweeps):
+        colour = SWEEP_COLOURS[index % len(SWEEP_COLOURS)]
+        rows = [r for r in sweep.rows if r.get("success") and r.get("threshold") is not None]
+        fig.add_trace(
+            go.Scatter(
+                x=[float(r["stiffness_ratio"]) for r in rows],
+                y=[float(r["threshold"]) for r in rows],
+                customdata=[provenance_cells(r) for r in rows],
+                hovertemplate=hover("threshold", unit, sweep.name),
+                mode="lines+markers",
+                name=sweep.name,
+                marker={"size": 9, "color": colour},
+                line={"color": colour, "width": 2},
+                meta={"role": "sweep", "sweep_id": sweep.sweep_id},
+            )
+        )
+        iso = [(float(r["stiffness_ratio"]), r["iso16368_rigid"]) for r in rows]
+        iso = [(x, float(y)) for x, y in iso if y is not None]
+        if iso:
+            values = {y for _x, y in iso}
+            xs = [x for x, _y in iso]
+            if len(values) == 1:  # a rigid-body value does not depend on SR: a line across
+                xs, ys = [STIFFNESS_RATIO.low, STIFFNESS_RATIO.high], [values.pop()] * 2
+            else:
+                ys = [y for _x, y in iso]
+            iso_name = "ISO 16368 rigid"
+            fig.add_trace(
+                go.Scatter(
+                    x=xs,
+                    y=ys,
+                    mode="lines",
+                    name=iso_name + (f" (sweep {sweep.sweep_id})" if len(sweeps) > 1 else ""),
+                    line={"color": colour, "dash": "dash", "width": 1.5},
+                    hovertemplate=f"ISO 16368 rigid-body value %{{y:.4g}} {unit}<extra></extra>",
+                    meta={"role": "iso16368", "sweep_id": sweep.sweep_id},
+                )
+            )
+    xs, ys = thesis_points(scenario, unit)
+    if xs:
+        fig.add_trace(
+            go.Scatter(
+                x=xs,
+                y=ys,
+                mode="markers",
+                name=f"{THESIS_NAME}, thesis Fig. {spec.thesis_figure}",
+                marker={
+                    "symbol": "diamond-open",
+                    "size": 13,
+                    "color": "#111827",
+                    "line": {"width": 2},
+                },
+                hovertemplate=f"thesis: SR %{{x:g}}, %{{y:.4g}} {unit}<extra>{THESIS_NAME}</extra>",
+                meta={"role": "thesis"},
+            )
+        )
+    _base_layout(
+        fig, f"{spec.label} against stiffness ratio (cf. thesis Fig. {spec.thesis_figure})"
+    )
+    _ratio_axis(fig)
+    fig.update_yaxes(title_text=f"{spec.label} ({unit})" if unit else spec.label, showgrid=True)
+    _failed_note(fig, sweeps)
+    return fig
+
+
+def response_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
+    """Pitch frequency and log decrement against stiffness ratio (thesis section 4.1 values)."""
+    tests = {s.scenario for s in sweeps}
+    validation = thesis_results()["dynamic_validation"]
+    fig = make_subplots(rows=len(RESPONSE_METRICS), cols=1, shared_xaxes=True, vertical_spacing=0.1)
+    for row_index, (metric, label, unit, _key) in enumerate(RESPONSE_METRICS, start=1):
+        for index, sweep in enumerate(sweeps):
+            colour = SWEEP_COLOURS[index % len(SWEEP_COLOURS)]
+            rows = [
+                r
+                for r in sweep.rows
+                if r.get("success") and _finite((r.get("metrics") or {}).get(metric))
+            ]
+            fig.add_trace(
+                go.Scatter(
+                    x=[float(r["stiffness_ratio"]) for r in rows],
+                    y=[float(r["metrics"][metric]) for r in rows],
+                    customdata=[provenance_cells(r) for r in rows],
+                    hovertemplate=hover(label.lower(), unit, sweep.name),
+                    mode="lines+markers",
+                    name=sweep.name,
+                    legendgroup=sweep.name,
+                    showlegend=row_index == 1,
+                    marker={"size": 9, "color": colour},
+                    line={"color": colour, "width": 2},
+                    meta={"role": "sweep", "sweep_id": sweep.sweep_id, "metric": metric},
+                ),
+                row=row_index,
+                col=1,
+            )
+        for test in sorted(tests):
+            thesis = _validation_value(validation.get(VALIDATION_KEYS.get(test, test), {}), metric)
+            if thesis is None:
+                continue
+            model, measured = thesis
+            if model is not None:
+                fig.add_trace(
+                    go.Scatter(
+                        x=[1.0],
+                        y=[model],
+                        mode="markers",
+                        name=f"{THESIS_NAME} ({test}, SR 1)",
+                        legendgroup=f"thesis-{test}",
+                        showlegend=row_index == 1,
+                        marker={
+                            "symbol": "diamond-open",
+                            "size": 13,
+                            "color": "#111827",
+                            "line": {"width": 2},
+                        },
+                        hovertemplate=f"thesis model, {test}: %{{y:.3g}} {unit}<extra></extra>",
+                        meta={"role": "thesis", "metric": metric},
+                    ),
+                    row=row_index,
+                    col=1,
+                )
+            if measured is not None:
+                low, high = measured
+                fig.add_trace(
+                    go.Scatter(
+                        x=[
+                            STIFFNESS_RATIO.low,
+                            STIFFNESS_RATIO.high,
+                            STIFFNESS_RATIO.high,
+                            STIFFNESS_RATIO.low,
+                            STIFFNESS_RATIO.low,
+                        ],
+                        y=[low, low, high, high, low],
+                        mode="lines",
+                        fill="toself",
+                        fillcolor="rgba(21,128,61,0.12)",
+                        line={"color": "#15803d", "width": 1},
+                        name=f"measured on the lift ({test})",
+                        legendgroup=f"measured-{test}",
+                        showlegend=row_index == 1,
+                        hovertemplate=f"measured, {test}: {low:g}–{high:g} {unit}<extra></extra>",
+                        meta={"role": "measured", "metric": metric},
+                    ),
+                    row=row_index,
+                    col=1,
+                )
+        fig.update_yaxes(title_text=f"{label} ({unit})", row=row_index, col=1, showgrid=True)
+    shown = ", ".join(sorted(tests))
+    _base_layout(fig, f"Response runs ({shown}): pitch frequency and log decrement against SR")
+    _ratio_axis(fig)
+    fig.update_xaxes(title_text="", row=1, col=1)
+    _failed_note(fig, sweeps)
+    return fig
+
+
+def _validation_value(
+    test: dict[str, Any], metric: str
+) -> tuple[float | None, tuple[float, float] | None] | None:
+    """(thesis model value, measured range) of a dynamic-validation metric, if the thesis has it."""
+    if metric == "pitch_frequency_hz":
+        entry = test.get("pitch_frequency_Hz")
+    else:
+        entry = next((v for k, v in test.items() if k.startswith("log_decrement")), None)
+    if not isinstance(entry, dict):
+        return None
+    model = entry.get("thesis_model")
+    measured = entry.get("measured_range", entry.get("measured"))
+    if isinstance(measured, int | float):
+        measured = [measured, measured]
+    span = (float(measured[0]), float(measured[1])) if measured else None
+    return (float(model) if model is not None else None), span
+
+
+def _metric(metrics: dict[str, Any], name: str) -> float | None:
+    value = metrics.get(name)
+    return float(value) if isinstance(value, int | float) and math.isfinite(value) else None
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value)
+
+
+# ---- run figures (thesis Figs. 10-12) ----------------------------------------------------------
+
+UNIT_SUFFIXES = [
+    ("_m_per_s2", "m/s²"),
+    ("_m_per_s", "m/s"),
+    ("_deg", "deg"),
+    ("_mm", "mm"),
+    ("_N", "N"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_hz", "Hz"),
+]
+LATERAL_RESPONSE_RATIO = 0.01  # below this a "lateral frequency" is the spectrum of numerical noise
+AXIS_NAMES = {"x": "x, longitudinal", "y": "y, lateral", "z": "z, vertical"}
+
+
+def split_unit(column: str) -> tuple[str, str]:
+    """'accel_x_m_per_s2' -> ('accel_x', 'm/s²'); a column without a known suffix has no unit."""
+    for suffix, unit in UNIT_SUFFIXES:
+        if column.endswith(suffix):
+            return column.removesuffix(suffix), unit
+    return column, ""
+
+
+def column_label(column: str) -> str:
+    name, unit = split_unit(column)
+    if name.startswith("accel_") and name[-1] in AXIS_NAMES:
+        text = f"Platform acceleration {AXIS_NAMES[name[-1]]}"
+    elif "force" in name.lower():
+        text = "Input force" if name.lower() in ("force", "input_force") else name.replace("_", " ")
+    else:
+        text = name.replace("_", " ")
+    return f"{text} ({unit})" if unit else text
+
+
+def run_figure(
+    kind: str,
+    target: str,
+    stiffness_ratio: float,
+    metrics: dict[str, Any] | None,
+    columns: Sequence[str],
+    data: Sequence[Sequence[Any]],
+) -> go.Figure:
+    """One run's time series: each acceleration (then force, then anything else) in its own panel,
+    sharing the time axis; the pitch frequency and log decrement marked on the x acceleration."""
+    if len(columns) < 2:
+        raise InputError("columns", list(columns), "a time column and at least one signal")
+    time_column = next((c for c in columns if c in ("t_s", "time_s")), columns[0])
+    signals = [c for c in columns if c != time_column]
+    accels = sorted(c for c in signals if c.startswith("accel_"))
+    forces = [c for c in signals if "force" in c.lower() and c not in accels]
+    panels = accels + forces + [c for c in signals if c not in accels and c not in forces]
+    index = {c: i for i, c in enumerate(columns)}
+    t = [_number_or_none(row[index[time_column]]) for row in data]
+    fig = make_subplots(
+        rows=len(panels),
+        cols=1,
+        shared_xaxes=True,
+        vertical_spacing=0.08 - 0.01 * (len(panels) > 3),
+        subplot_titles=[column_label(c) for c in panels],
+    )
+    for row_number, column in enumerate(panels, start=1):
+        values = [_number_or_none(row[index[column]]) for row in data]
+        _name, unit = split_unit(column)
+        fig.add_trace(
+            go.Scatter(
+                x=t,
+                y=values,
+                mode="lines",
+                name=column_label(column),
+                line={"width": 1.3, "color": SWEEP_COLOURS[(row_number - 1) % len(SWEEP_COLOURS)]},
+                hovertemplate=f"t %{{x:.3f}} s<br>%{{y:.4g}} {unit}<extra>{column}</extra>",
+                meta={"role": "signal", "column": column},
+            ),
+            row=row_number,
+            col=1,
+        )
+        fig.update_yaxes(title_text=unit or None, row=row_number, col=1, showgrid=True)
+    metrics = metrics or {}
+    if "accel_x_m_per_s2" in panels:
+        _mark_pitch(fig, panels.index("accel_x_m_per_s2") + 1, t, data, index, metrics)
+    marks = [
+        ("accel_y_m_per_s2", "lateral_frequency_hz", "lateral"),
+        ("accel_z_m_per_s2", "vertical_frequency_hz", "vertical"),
+    ]
+    for column, metric, name in marks:
+        if column not in panels or not _finite(metrics.get(metric)):
+            continue
+        ratio = _metric(metrics, "lateral_to_longitudinal_peak_ratio")
+        if name == "lateral" and ratio is not None and ratio < LATERAL_RESPONSE_RATIO:
+            text = "no lateral response (peak below 1% of the longitudinal)"
+        else:
+            text = f"{name} {metrics[metric]:.2f} Hz"
+        _panel_note(fig, panels.index(column) + 1, text)
+    title = f"{kind} run: {target}, SR {stiffness_ratio:g} (cf. thesis Figs. 10–12)"
+    _base_layout(fig, title)
+    fig.update_layout(height=190 * len(panels) + 150, showlegend=False)
+    fig.update_xaxes(title_text="Time (s)", row=len(panels), col=1)
+    return fig
+
+
+def _mark_pitch(
+    fig: go.Figure,
+    row_number: int,
+    t: list[float | None],
+    data: Sequence[Sequence[Any]],
+    index: dict[str, int],
+    metrics: dict[str, Any],
+) -> None:
+    """Mark the pitch frequency (one line per period from the largest peak) and the log decrement
+    (the envelope A exp(-delta f (t - t_peak)) it implies, thesis section 4.1)."""
+    frequency, decrement = _metric(metrics, "pitch_frequency_hz"), _metric(metrics, "log_decrement")
+    if frequency is None or frequency <= 0:
+        return
+    cycles = int(_metric(metrics, "log_decrement_cycles") or 3)
+    start = _metric(metrics, "impact_time_s") or 0.0
+    column = index["accel_x_m_per_s2"]
+    samples = [
+        (ti, float(row[column]))
+        for ti, row in zip(t, data, strict=True)
+        if ti is not None and ti >= start and _finite(row[column])
+    ]
+    if len(samples) < 8:
+        return
+    times = np.array([s[0] for s in samples])
+    # A centred moving average a quarter pitch period wide keeps the pitch swing and drops the
+    # impact spike and the vertical (~7 Hz) ringing, so the peak found is the pitch's.
+    width = max(1, int(round(0.25 / frequency / float(np.median(np.diff(times))))))
+    smooth = np.convolve([s[1] for s in samples], np.ones(width) / width, mode="same")
+    valid = slice(width // 2, len(smooth) - width // 2)
+    mean = float(np.mean(smooth[valid]))
+    peak_index = int(np.argmax(smooth[valid])) + width // 2
+    t_peak, peak = float(times[peak_index]), float(smooth[peak_index])
+    amplitude = peak - mean
+    t_end = float(times[-1])
+    periods = [t_peak + k / frequency for k in range(cycles + 1) if t_peak + k / frequency <= t_end]
+    for k, moment in enumerate(periods):
+        fig.add_vline(
+            x=moment, line={"dash": "dot", "color": "#6b7280", "width": 1}, row=row_number, col=1
+        )
+        if k == 0:
+            fig.add_trace(
+                go.Scatter(
+                    x=[moment],
+                    y=[peak],
+                    mode="markers",
+                    name="largest pitch peak",
+                    marker={"size": 9, "symbol": "circle-open", "color": "#111827"},
+                    hovertemplate="pitch peak (smoothed) %{y:.3g} m/s², %{x:.3f} s<extra></extra>",
+                    meta={"role": "peak"},
+                ),
+                row=row_number,
+                col=1,
+            )
+    note = f"pitch {frequency:.2f} Hz (period {1 / frequency:.2f} s, dotted lines)"
+    if decrement is not None and amplitude > 0:
+        after = times[times >= t_peak]
+        envelope = mean + amplitude * np.exp(-decrement * frequency * (after - t_peak))
+        fig.add_trace(
+            go.Scatter(
+                x=after.tolist(),
+                y=envelope.tolist(),
+                mode="lines",
+                name="log-decrement envelope",
+                line={"dash": "dash", "color": "#b91c1c", "width": 1.5},
+                hovertemplate="envelope of δ %{y:.3g}<extra></extra>",
+                meta={"role": "envelope", "log_decrement": decrement},
+            ),
+            row=row_number,
+            col=1,
+        )
+        note += f"<br>log decrement δ = {decrement:.2f} over {cycles} cycle(s) (red dashes)"
+    _panel_note(fig, row_number, note)
+
+
+def _panel_note(fig: go.Figure, row_number: int, text: str) -> None:
+    axis = "" if row_number == 1 else str(row_number)
+    fig.add_annotation(
+        text=text,
+        xref=f"x{axis} domain",
+        yref=f"y{axis} domain",
+        x=0.99,
+        y=0.97,
+        xanchor="right",
+        yanchor="top",
+        showarrow=False,
+        align="right",
+        bgcolor="rgba(255,255,255,0.85)",
+        font={"size": 12},
+    )
+
+
+def _number_or_none(value: Any) -> float | None:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None
