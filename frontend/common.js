@@ -119,8 +119,26 @@ export async function plotlyReady() {
   return window.Plotly;
 }
 
+// Plotly does not wrap titles: break the server's title to the container's width.
+function fitTitle(layout, width) {
+  const title = layout.title;
+  if (!title || typeof title.text !== "string" || !width) return layout;
+  const perLine = Math.max(20, Math.floor(width / 9.5));
+  const lines = [];
+  for (const word of title.text.split(" ")) {
+    const last = lines.length - 1;
+    if (last >= 0 && (lines[last] + " " + word).length <= perLine) lines[last] += ` ${word}`;
+    else lines.push(word);
+  }
+  const margin = { ...(layout.margin || {}) };
+  margin.t = (margin.t ?? 60) + 20 * (lines.length - 1);
+  const narrow = width < 600 ? { font: { ...(layout.font || {}), size: 12 }, margin: { ...margin, l: 56, r: 8 } } : {};
+  return { ...layout, margin, title: { ...title, text: lines.join("<br>") }, ...narrow };
+}
+
 export async function drawFigure(container, figure) {
   await plotlyReady();
+  figure = { ...figure, layout: fitTitle(figure.layout, container.clientWidth) };
   const config = { responsive: true, displaylogo: false, toImageButtonOptions: { format: "png" } };
   await window.Plotly.react(container, figure.data, figure.layout, config);
   container.dataset.state = "drawn";

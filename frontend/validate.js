@@ -47,6 +47,14 @@ function asNumber(value) {
   return null;
 }
 
+// Pydantic's lax booleans: true/false, 0/1 and the strings it reads as yes or no.
+const BOOL_WORDS = new Set(["0", "1", "f", "t", "n", "y", "no", "yes", "off", "on", "false", "true"]);
+function isPydanticBool(value) {
+  if (typeof value === "boolean") return true;
+  if (typeof value === "number") return value === 0 || value === 1;
+  return typeof value === "string" && BOOL_WORDS.has(value.toLowerCase());
+}
+
 function choices(values) {
   const quoted = values.map((v) => `'${v}'`);
   return quoted.length > 1 ? `${quoted.slice(0, -1).join(", ")} or ${quoted[quoted.length - 1]}` : quoted[0];
@@ -123,7 +131,10 @@ export function validateSweep(body, limits, prefix = "") {
       const number = asNumber(value);
       const range = limits.ranges[name];
       if (number === null || number < range.low || number > range.high) add(field, rangeMessage(field, value, range));
-    } else if (type === "bool" && typeof value !== "boolean") add(field, `${field}: Input should be a valid boolean`);
+    } else if (type === "bool" && !isPydanticBool(value)) {
+      const readable = typeof value === "number" || typeof value === "string";
+      add(field, `${field}: Input should be a valid boolean${readable ? ", unable to interpret input" : ""}`);
+    }
     else if (type === "choice" && !limits.resolutions.includes(value)) add(field, `${field}: Input should be ${choices(limits.resolutions)}`);
     else if (type === "text" && typeof value !== "string") add(field, `${field}: Input should be a valid string`);
     else if (type === "text" && value.length > limits.max_force_csv_chars) add(field, `${field}: String should have at most ${limits.max_force_csv_chars} characters`);

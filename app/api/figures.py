@@ -67,7 +67,7 @@ SCENARIOS = {
 VALIDATION_KEYS = {"curb": "curb_impact", "pothole": "pothole"}  # thesis_results.json's names
 RESPONSE_METRICS = [
     ("pitch_frequency_hz", "Pitch frequency", "Hz", "pitch_frequency_Hz"),
-    ("log_decrement", "Log decrement of pitch", "–", "log_decrement"),
+    ("log_decrement", "Log decrement", "–", "log_decrement"),
 ]
 
 
@@ -149,7 +149,7 @@ def _base_layout(fig: go.Figure, title: str) -> None:
         template="plotly_white",
         font=FONT,
         hovermode="closest",
-        legend={"orientation": "h", "y": -0.18, "x": 0, "yanchor": "top"},
+        legend={"orientation": "h", "y": -0.2, "x": 0, "yanchor": "top"},
         margin={"l": 70, "r": 20, "t": 60, "b": 40},
     )
 
@@ -179,16 +179,17 @@ def _failed_note(fig: go.Figure, sweeps: Sequence[SweepData]) -> None:
             text="Not drawn (no result):<br>" + "<br>".join(shown),
             xref="paper",
             yref="paper",
-            x=0.01,
-            y=0.98,
-            xanchor="left",
-            yanchor="top",
+            x=1.0,
+            y=1.01,
+            xanchor="right",
+            yanchor="bottom",
             showarrow=False,
             align="left",
             bgcolor="rgba(255,255,255,0.85)",
             bordercolor="#b91c1c",
             font={"color": "#7f1d1d", "size": 12},
         )
+        fig.update_layout(margin_t=70 + 16 * len(shown))
 
 
 def sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
@@ -218,6 +219,7 @@ def threshold_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
         )
     unit = units.pop() if units else spec.thesis_unit
     fig = go.Figure()
+    iso_lines: dict[tuple[tuple[float, ...], tuple[float, ...]], list[tuple[int, str]]] = {}
     for index, sweep in enumerate(sweeps):
         colour = SWEEP_COLOURS[index % len(SWEEP_COLOURS)]
         rows = [r for r in sweep.rows if r.get("success") and r.get("threshold") is not None]
@@ -238,23 +240,26 @@ def threshold_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
         iso = [(x, float(y)) for x, y in iso if y is not None]
         if iso:
             values = {y for _x, y in iso}
-            xs = [x for x, _y in iso]
+            line: tuple[tuple[float, ...], tuple[float, ...]]
             if len(values) == 1:  # a rigid-body value does not depend on SR: a line across
-                xs, ys = [STIFFNESS_RATIO.low, STIFFNESS_RATIO.high], [values.pop()] * 2
+                line = ((STIFFNESS_RATIO.low, STIFFNESS_RATIO.high), (values.pop(),) * 2)
             else:
-                ys = [y for _x, y in iso]
-            iso_name = "ISO 16368 rigid"
-            fig.add_trace(
-                go.Scatter(
-                    x=xs,
-                    y=ys,
-                    mode="lines",
-                    name=iso_name + (f" (sweep {sweep.sweep_id})" if len(sweeps) > 1 else ""),
-                    line={"color": colour, "dash": "dash", "width": 1.5},
-                    hovertemplate=f"ISO 16368 rigid-body value %{{y:.4g}} {unit}<extra></extra>",
-                    meta={"role": "iso16368", "sweep_id": sweep.sweep_id},
-                )
+                line = (tuple(x for x, _y in iso), tuple(y for _x, y in iso))
+            iso_lines.setdefault(line, []).append((sweep.sweep_id, colour))
+    for (xs_iso, ys_iso), owners in iso_lines.items():
+        shared = len(owners) == len(sweeps)  # one line says it for every sweep drawn
+        fig.add_trace(
+            go.Scatter(
+                x=list(xs_iso),
+                y=list(ys_iso),
+                mode="lines",
+                name="ISO 16368 rigid"
+                + ("" if shared else f" (sweep {', '.join(str(i) for i, _c in owners)})"),
+                line={"color": "#374151" if shared else owners[0][1], "dash": "dash", "width": 1.5},
+                hovertemplate=f"ISO 16368 rigid-body value %{{y:.4g}} {unit}<extra></extra>",
+                meta={"role": "iso16368", "sweep_ids": [i for i, _c in owners]},
             )
+        )
     xs, ys = thesis_points(scenario, unit)
     if xs:
         fig.add_trace(
@@ -366,6 +371,7 @@ def response_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
         fig.update_yaxes(title_text=f"{label} ({unit})", row=row_index, col=1, showgrid=True)
     shown = ", ".join(sorted(tests))
     _base_layout(fig, f"Response runs ({shown}): pitch frequency and log decrement against SR")
+    fig.update_layout(height=700)
     _ratio_axis(fig)
     fig.update_xaxes(title_text="", row=1, col=1)
     _failed_note(fig, sweeps)

@@ -1,0 +1,118 @@
+"""The routes the dashboard uses: limits, figures, the bundled plotly.js, the static pages."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.api import dashboard
+from app.api.schemas import SweepOptions
+from app.settings import REPO_ROOT
+from sim import limits
+from tests.app.conftest import Store
+from tests.app.test_api import TILT, make_client, run_queued_jobs
+
+
+@pytest.fixture
+def client(store: Store, tmp_path: Path) -> Iterator[TestClient]:
+    with make_client(store.url, tmp_path) as c:
+        yield c
+
+
+def test_limits_are_sim_limits_with_the_api_wording(client: TestClient):
+    body = client.get("/api/limits").json()
+    ratio = body["ranges"]["stiffness_ratios"]
+    assert (ratio["low"], ratio["high"]) == (
+        limits.STIFFNESS_RATIO.low,
+        limits.STIFFNESS_RATIO.high,
+    )
+    assert ratio["text"] == "0.05..20"
+    assert body["ranges"]["platform_height_m"]["text"] == "0.99..5.8 m"
+    assert body["ranges"]["drop_height_m"]["text"] == "1.83..3.35 m"
+    assert body["counts"]["stiffness_ratios"]["text"] == "1..60"
+    assert body["scenarios"] == list(limits.SCENARIOS)
+    assert body["response_tests"] == list(limits.RESPONSE_TESTS)
+    assert body["options"]["drop_height_m"] == {
+        "kinds": ["threshold"],
+        "scenarios": ["fall-arrest"],
+    }
+
+
+def test_every_sweep_option_has_a_scope_and_the_resolutions_match_the_schema():
+    assert set(dashboard.OPTION_SCOPES) == set(SweepOptions.model_fields)
+    annotation = str(SweepOptions.model_fields["resolution"].annotation)
+    assert all(f"'{r}'" in annotation for r in dashboard.RESOLUTIONS)
+
+
+def test_sweep_list_carries_the_ratios(client: TestClient):
+    created = client.post("/api/sweeps", json={**TILT, "stiffness_ratios": [2, 0.5, 1]}).json()
+    assert created["stiffness_ratios"] == [0.5, 1.0, 2.0]
+    assert client.get("/api/sweeps").json()[0]["stiffness_ratios"] == [0.5, 1.0, 2.0]
+
+
+def test_sweep_figure_holds_the_stored_points(client: TestClient, store: Store):
+    sweep_id = client.post("/api/sweeps", json=TILT).json()["id"]
+    run_queued_jobs(store)
+    results = client.get(f"/api/sweeps/{sweep_id}/results").json()
+    figure = client.get(f"/api/sweeps/{sweep_id}/figure").json()
+    (points,) = [t for t in figure["data"] if t["meta"]["role"] == "sweep"]
+    assert points["x"] == [r["stiffness_ratio"] for r in results]
+    assert points["y"] == [r["threshold"] for r in results]  # fake runner: 10 + ratio
+    assert figure["layout"]["xaxis"]["type"] == "log"
+    assert figure["layout"]["yaxis"]["title"]["text"].endswith("(deg)")
+
+
+def test_overlay_figure_and_its_errors(client: TestClient, store: Store):
+    a = client.post("/api/sweeps", json=TILT).json()["id"]
+    b = client.post("/api/sweeps", json={**TILT, "stiffness_ratios": [3, 4]}).json()["id"]
+    c = client.post("/api/sweeps", json={**TILT, "scenario": "lateral"}).json()["id"]
+    run_queued_jobs(store)
+    both = client.get("/api/figures/sweeps", params={"ids": [a, b]}).json()
+    drawn = [t["meta"]["sweep_id"] for t in both["data"] if t["meta"]["role"] == "sweep"]
+    assert drawn == [a, b]
+    mixed = client.get("/api/figures/sweeps", params={"ids": [a, c]})
+    assert mixed.status_code == 422 and mixed.json()["detail"][0]["field"] == "ids"
+    assert "one scenario" in mixed.json()["detail"][0]["msg"]
+    assert client.get("/api/figures/sweeps", params={"ids": [a, 999]}).status_code == 404
+    too_many = client.get("/api/figures/sweeps", params={"ids": list(range(1, 10))})
+    assert too_many.status_code == 422
+    assert client.get("/api/sweeps/999/figure").status_code == 404
+
+
+def test_result_figure_draws_the_time_series(client: TestClient, store: Store):
+    body = {"kind": "response", "test": "curb", "stiffness_ratios": [1.5], "options": {}}
+    sweep_id = client.post("/api/sweeps", json=body).json()["id"]
+    threshold_id = client.post("/api/sweeps", json={**TILT, "stiffness_ratios": [7]}).json()["id"]
+    run_queued_jobs(store)
+    (result,) = client.get(f"/api/sweeps/{sweep_id}/results").json()
+    figure = client.get(f"/api/results/{result['result_id']}/figure").json()
+    (signal,) = [t for t in figure["data"] if t["meta"]["role"] == "signal"]
+    assert signal["meta"]["column"] == "roll_deg" and signal["y"] == [0.0, 1.5]
+    (no_series,) = client.get(f"/api/sweeps/{threshold_id}/results").json()
+    missing = client.get(f"/api/results/{no_series['result_id']}/figure")
+    assert missing.status_code == 404 and "time series" in missing.json()["detail"]
+    assert client.get("/api/results/999/figure").status_code == 404
+
+
+def test_plotly_js_is_served_from_the_installed_package(client: TestClient):
+    served = client.get("/vendor/plotly.min.js")
+    assert served.status_code == 200
+    assert served.headers["content-type"].startswith("text/javascript")
+    assert served.content == dashboard.PLOTLY_JS.read_bytes()
+    assert b"plotly.js v" in served.content[:200]
+
+
+def test_the_dashboard_pages_are_served_at_the_root(store: Store, tmp_path: Path):
+    with make_client(store.url, tmp_path, frontend_dir=REPO_ROOT / "frontend") as c:
+        index = c.get("/")
+        assert index.status_code == 200 and "New sweep" in index.text
+        for page in ("sweep.html", "run.html"):
+            html = c.get(f"/{page}").text
+            assert '<script src="/vendor/plotly.min.js"' in html
+            assert "cdn" not in html.lower()
+        common = c.get("/common.js").text
+        assert '"/diagnosis.html"' in common and '"Diagnosis"' in common  # the shared nav bar
+        assert c.get("/api/health").status_code == 200  # the mount does not shadow /api

@@ -1,0 +1,343 @@
+"""The dashboard in headless Chromium against `serve` on a temporary SQLite file with 2 workers.
+
+Submits sweeps through the form, watches them finish, checks the plotted points against the API,
+opens a run page, and saves a screenshot of each page under the test's tmp dir and test-artifacts/.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from tests.app.test_e2e import free_port, physics_ready
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = ROOT / "test-artifacts"
+LOAD_BUDGET_MS = 1000.0
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {CHROMIUM} (./run setup)"),
+]
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """`scissorlift serve` with its 2 local workers on a fresh SQLite file; yields the base URL."""
+    port = free_port()
+    url = f"sqlite:///{tmp_path_factory.mktemp('dashboard') / 'scissorlift.db'}"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    env.pop("SCISSORLIFT_API_TOKEN", None)
+    serve = subprocess.Popen(
+        [sys.executable, "-m", "cli.service", "serve", "--port", str(port), "--workers", "2",
+         "--db", url],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    )  # fmt: skip
+    base = f"http://127.0.0.1:{port}"
+    try:
+        assert serve.stdout is not None
+        assert f"{base}/" in serve.stdout.readline()
+        with httpx.Client(base_url=base, timeout=30) as client:
+            for _ in range(150):
+                try:
+                    if client.get("/api/health").json()["live_workers"] == 2:
+                        break
+                except httpx.TransportError:
+                    pass
+                time.sleep(0.2)
+        yield base
+    finally:
+        serve.terminate()
+        serve.wait(60)
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=str(CHROMIUM), headless=True)
+        yield p, launched
+        launched.close()
+
+
+class Console:
+    """Every console error and uncaught exception of the pages it watches."""
+
+    def __init__(self) -> None:
+        self.errors: list[str] = []
+
+    def watch(self, page: Any) -> Any:
+        page.on(
+            "console", lambda m: m.type == "error" and self.errors.append(f"{page.url}: {m.text}")
+        )
+        page.on("pageerror", lambda e: self.errors.append(f"{page.url}: {e}"))
+        return page
+
+
+def screenshot(page: Any, tmp_path: Path, name: str) -> Path:
+    """Full-page PNG in the test's tmp dir, copied to test-artifacts/ (git-ignored)."""
+    path = tmp_path / name
+    page.screenshot(path=str(path), full_page=True)
+    ARTIFACTS.mkdir(exist_ok=True)
+    shutil.copy(path, ARTIFACTS / name)
+    return path
+
+
+def plotted(page: Any, role: str = "sweep") -> list[dict[str, Any]]:
+    """The traces plotly.js holds in the page's #plot, with their meta."""
+    return page.evaluate(
+        """role => document.getElementById('plot').data
+             .filter(t => t.meta && t.meta.role === role)
+             .map(t => ({x: Array.from(t.x), y: Array.from(t.y), meta: t.meta, name: t.name}))""",
+        role,
+    )
+
+
+def submit_through_the_form(page: Any, fill: dict[str, str]) -> int:
+    """Fill the new-sweep form (by element id), submit it, return the new sweep's id."""
+    page.select_option("#kind", fill.pop("kind"))
+    if "scenario" in fill:
+        page.select_option("#scenario", fill.pop("scenario"))
+    if "test" in fill:
+        page.select_option("#test", fill.pop("test"))
+    if fill.pop("mode", "list") == "range":
+        page.check('input[name="ratio-mode"][value="range"]')
+    for element, value in fill.items():
+        if element.startswith("#opt-resolution"):
+            page.select_option(element, value)
+        else:
+            page.fill(element, value)
+    page.click("button[type=submit].primary")
+    status = page.locator("#form-status")
+    status.filter(has_text="Sweep").wait_for(timeout=10_000)
+    return int(status.inner_text().split()[1])
+
+
+def watch_until_done(page: Any, sweep_id: int, timeout_s: float) -> list[str]:
+    """Progress texts seen in the list (no reload) until the sweep is done."""
+    row = page.locator(f'tr[data-sweep-id="{sweep_id}"]')
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = row.locator(".progress-text").inner_text()
+        if not seen or seen[-1] != text:
+            seen.append(text)
+        status = row.get_attribute("data-status")
+        if status in ("done", "failed", "cancelled"):
+            assert status == "done", seen
+            return seen
+        time.sleep(0.2)
+    raise AssertionError(f"sweep {sweep_id} not done in {timeout_s} s: {seen}")
+
+
+BAD_SWEEPS = [
+    {"scenario": "tilt", "stiffness_ratios": [0.5, 25], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": ["stiff"], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1.0] * 61, "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1e-5, 0.0001, 1e30, 0.03], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"platform_height_m": 9}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"time_step_s": 0.1}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"speed_m_per_s": -1.5}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"resolution": "ultra", "loads": 3}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"gravity": 1}},
+    {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"drop_height_m": 2.0}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"duration_s": 2.0}},
+    {"scenario": "flip", "stiffness_ratios": [1], "options": {}},
+    {"kind": "response", "stiffness_ratios": [1], "options": {}},
+    {"kind": "response", "test": "curb", "scenario": "tilt", "stiffness_ratios": [1]},
+    {"kind": "response", "test": "kerb", "stiffness_ratios": [1], "options": {"duration_s": 99}},
+]
+BAD_BATCHES = [
+    {"sweeps": []},
+    {"sweeps": [BAD_SWEEPS[0], {"scenario": "tilt", "stiffness_ratios": [1]}, BAD_SWEEPS[5]]},
+]
+
+
+@pytest.mark.timeout(120)
+def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
+    served: str, browser: Any, tmp_path: Path
+):
+    _p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    with httpx.Client(base_url=served, timeout=30) as api:
+        before = len(api.get("/api/sweeps").json())
+        for path, bodies, check in [
+            ("/api/sweeps", BAD_SWEEPS, "validateSweep"),
+            ("/api/batches", BAD_BATCHES, "validateBatch"),
+        ]:
+            for body in bodies:
+                answer = api.post(path, json=body)
+                assert answer.status_code == 422, body
+                expected = sorted(e["msg"] for e in answer.json()["detail"])
+                shown = page.evaluate(f"b => window.scissorlift.{check}(b).map(e => e.msg)", body)
+                assert sorted(shown) == expected, body
+        good = {"kind": "response", "test": "curb", "stiffness_ratios": [0.5, 2],
+                "options": {"duration_s": 2, "speed_m_per_s": 0.29}}  # fmt: skip
+        assert page.evaluate("b => window.scissorlift.validateSweep(b)", good) == []
+
+        # Keyboard only: Tab from the top reaches the skip link first, then the form's fields.
+        page.keyboard.press("Tab")
+        assert page.evaluate("document.activeElement.textContent") == "Skip to content"
+        for _ in range(40):
+            page.keyboard.press("Tab")
+            if page.evaluate("document.activeElement.id") == "ratios":
+                break
+        else:
+            raise AssertionError("the stiffness-ratio field is not reachable with Tab")
+        page.keyboard.press("Control+A")
+        page.keyboard.type("0.5, 25")
+        page.keyboard.press("Enter")  # submits the form
+        errors = page.locator("#form-errors li")
+        errors.first.wait_for()
+        assert errors.all_inner_texts() == [
+            "stiffness_ratios[1]=25 is outside the allowed range 0.05..20"
+        ]
+        assert page.evaluate("document.activeElement.id") == "ratios"  # focus goes to the field
+        assert page.get_attribute("#ratios", "aria-invalid") == "true"
+        assert len(api.get("/api/sweeps").json()) == before  # nothing was sent
+    screenshot(page, tmp_path, "dashboard-form-error.png")
+    assert console.errors == []
+
+
+@pytest.mark.timeout(240)
+def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
+    served: str, browser: Any, tmp_path: Path
+):
+    p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    # six log-spaced ratios 0.2..10, short response runs (cheap: ~1 s of CPU each)
+    sweep_id = submit_through_the_form(
+        page,
+        {"kind": "response", "test": "curb", "mode": "range", "#ratio-from": "0.2",
+         "#ratio-to": "10", "#ratio-count": "6", "#opt-duration_s": "2"},
+    )  # fmt: skip
+    seen = watch_until_done(page, sweep_id, timeout_s=180)
+    assert seen[-1] == "6/6 done" and len(seen) >= 2, seen  # progress moved live
+    screenshot(page, tmp_path, "dashboard-list.png")
+
+    with httpx.Client(base_url=served, timeout=30) as api:
+        results = api.get(f"/api/sweeps/{sweep_id}/results").json()
+    assert [r["stiffness_ratio"] for r in results] == [0.2, 0.437, 0.956, 2.09, 4.57, 10]
+    assert all(r["success"] and r["has_timeseries"] for r in results)
+
+    page.click(f'a[href="/sweep.html?ids={sweep_id}"]')
+    page.wait_for_selector("#plot[data-state=drawn]")
+    traces = {t["meta"]["metric"]: t for t in plotted(page)}
+    assert traces["pitch_frequency_hz"]["x"] == [r["stiffness_ratio"] for r in results]
+    assert traces["pitch_frequency_hz"]["y"] == [
+        r["metrics"]["pitch_frequency_hz"] for r in results
+    ]
+    # a 2 s run may hold too few pitch cycles for a log decrement (stored as null): not drawn
+    decrements = [(r["stiffness_ratio"], r["metrics"]["log_decrement"]) for r in results]
+    drawn = [(x, d) for x, d in decrements if d is not None]
+    curve = traces["log_decrement"]
+    assert list(zip(curve["x"], curve["y"], strict=True)) == drawn
+    assert page.locator(f'table[data-sweep-id="{sweep_id}"] tbody tr').count() == 6
+    layout = page.evaluate("document.getElementById('plot').layout")
+    x_axes = [v for k, v in layout.items() if k.startswith("xaxis")]
+    assert x_axes and all(a["type"] == "log" for a in x_axes)
+    assert any("stiffness ratio" in (a.get("title") or {}).get("text", "").lower() for a in x_axes)
+    screenshot(page, tmp_path, "dashboard-sweep.png")
+
+    timings = load_times(p, f"{served}/sweep.html?ids={sweep_id}", tmp_path)
+    (ARTIFACTS / "dashboard-load.json").write_text(json.dumps(timings, indent=2))
+    print(f"six-ratio sweep page, navigation to drawn: {timings}")
+    assert timings["returning_visit_ms"] < LOAD_BUDGET_MS, timings
+
+    page.set_viewport_size({"width": 390, "height": 844})  # a phone
+    page.reload()
+    page.wait_for_selector("#plot[data-state=drawn]")
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    screenshot(page, tmp_path, "dashboard-sweep-narrow.png")
+    page.set_viewport_size({"width": 1280, "height": 800})
+
+    marked = next(r for r in results if r["metrics"]["log_decrement"] is not None)
+    page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={sweep_id}"]')
+    page.wait_for_selector("#plot[data-state=drawn]")
+    signals = plotted(page, "signal")
+    assert [t["meta"]["column"] for t in signals] == [
+        "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2",
+    ]  # fmt: skip
+    assert all(len(t["y"]) == len(signals[0]["x"]) > 300 for t in signals)  # 2 s at 200 Hz
+    assert plotted(page, "envelope"), "the log decrement is not marked"
+    assert "Hz" in page.locator("#plot").inner_text()
+    screenshot(page, tmp_path, "dashboard-run.png")
+    assert console.errors == []
+
+
+def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
+    """Navigation start to the figure drawn: first visit, and a returning visit (whose browser
+    has plotly.js compiled in its code cache, as a user's browser does after two visits)."""
+    profile = tmp_path / "chromium-profile"
+    context = p.chromium.launch_persistent_context(
+        str(profile), executable_path=str(CHROMIUM), headless=True,
+        viewport={"width": 1280, "height": 800},
+    )  # fmt: skip
+    drawn = []
+    try:
+        for _ in range(3):
+            page = context.new_page()
+            page.goto(url)
+            page.wait_for_selector("#plot[data-state=drawn]")
+            drawn.append(page.evaluate("window.scissorlift.timings.first_drawn_ms"))
+            page.close()
+    finally:
+        context.close()
+    return {"first_visit_ms": round(drawn[0]), "returning_visit_ms": round(drawn[-1])}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+@pytest.mark.skipif(physics_ready() is not None, reason=str(physics_ready()))
+def test_a_threshold_sweep_from_the_form_is_plotted_with_thesis_and_iso_values(
+    served: str, browser: Any, tmp_path: Path
+):
+    _p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    sweep_id = submit_through_the_form(
+        page,
+        {"kind": "threshold", "scenario": "tilt", "#ratios": "0.5, 2",
+         "#opt-resolution": "coarse"},
+    )  # fmt: skip
+    watch_until_done(page, sweep_id, timeout_s=800)
+    with httpx.Client(base_url=served, timeout=30) as api:
+        results = api.get(f"/api/sweeps/{sweep_id}/results").json()
+    assert all(r["success"] for r in results), results
+    page.goto(f"{served}/sweep.html?ids={sweep_id}")
+    page.wait_for_selector("#plot[data-state=drawn]")
+    (points,) = plotted(page)
+    assert points["x"] == [0.5, 2.0]
+    assert points["y"] == [r["threshold"] for r in results]
+    (thesis,) = plotted(page, "thesis")
+    assert dict(zip(thesis["x"], thesis["y"], strict=True)) == {0.2: 6.55, 1: 7.21, 10: 7.39}
+    (iso,) = plotted(page, "iso16368")
+    assert iso["y"][0] == results[0]["iso16368_rigid"]
+    unit = results[0]["unit"]
+    assert page.evaluate("document.getElementById('plot').layout.yaxis.title.text").endswith(
+        f"({unit})"
+    )
+    screenshot(page, tmp_path, "dashboard-sweep-threshold.png")
+    assert console.errors == []
