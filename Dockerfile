@@ -7,6 +7,7 @@ COPY app app
 COPY workers workers
 COPY cli cli
 COPY migrations migrations
+COPY frontend frontend
 RUN pip install --no-cache-dir -e .
 USER nobody
 EXPOSE 8000

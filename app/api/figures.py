@@ -405,6 +405,19 @@ def _finite(value: Any) -> bool:
     return isinstance(value, int | float) and math.isfinite(value)
 
 
+def warm_up() -> None:
+    """Build one small figure of each kind, so plotly's lazily imported validators are loaded
+    before the first page asks (the first build otherwise costs ~0.3 s more)."""
+    metrics = {"pitch_frequency_hz": 1.0, "log_decrement": 0.5}
+    row = {"stiffness_ratio": 1.0, "threshold": 7.0, "unit": "deg", "iso16368_rigid": 8.0,
+           "success": True, "metrics": metrics}  # fmt: skip
+    sweeps_figure([SweepData(0, "threshold", "tilt", {}, [row])]).to_json()
+    sweeps_figure([SweepData(0, "response", "curb", {}, [row])]).to_json()
+    columns = ["t_s", "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2"]
+    data = [[i / 200, math.sin(i / 20), 0.0, 9.81] for i in range(400)]
+    run_figure("response", "curb", 1.0, metrics, columns, data).to_json()
+
+
 # ---- run figures (thesis Figs. 10-12) ----------------------------------------------------------
 
 UNIT_SUFFIXES = [

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import threading
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from app.api import dashboard, errors
+from app.api import dashboard, errors, figures
 from app.api.routes import router
 from app.api.security import BodySizeLimit
 from app.settings import Settings, get_settings
@@ -35,6 +36,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> Any:
+        threading.Thread(target=figures.warm_up, name="figure-warm-up", daemon=True).start()
         yield
         engine.dispose()
 

@@ -36,3 +36,9 @@ def test_compose_services_share_database_and_token():
         assert "@postgres:5432/" in env["SCISSORLIFT_DATABASE_URL"]
         assert "SCISSORLIFT_API_TOKEN" in env  # the API binds 0.0.0.0, so it needs one
     assert (ROOT / s["api"]["build"] / "Dockerfile").is_file()
+
+
+def test_the_image_carries_the_dashboard():
+    copied = [line.split()[1] for line in (ROOT / "Dockerfile").read_text().splitlines()
+              if line.startswith("COPY ")]  # fmt: skip
+    assert {"sim", "app", "workers", "cli", "migrations", "frontend"} <= set(copied)

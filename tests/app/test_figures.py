@@ -215,3 +215,7 @@ def test_figures_serialise_to_plain_json():
     assert parsed["data"][0]["x"] == [0.2, 0.5, 1, 2, 5, 10]  # lists, not base64 typed arrays
     with pytest.raises(InputError):
         figures.run_figure("response", "curb", 1.0, {}, ["t_s"], [[0.0]])
+
+
+def test_warm_up_builds_every_kind_of_figure():
+    figures.warm_up()  # raises if any builder breaks on a minimal row
