@@ -164,7 +164,8 @@ async function submitBatch(event) {
   }
   try {
     const batch = await api("/batches", { method: "POST", body });
-    setStatus(status, `Batch ${batch.id}: sweeps ${batch.sweeps.map((s) => s.id).join(", ")} queued.`, "ok");
+    const listed = batch.sweeps.map((s) => `${s.id} (${s.status})`).join(", ");
+    setStatus(status, `Batch ${batch.id}: sweeps ${listed}.`, "ok");
     await refresh();
   } catch (error) {
     showErrors($("batch-errors"), Array.isArray(error.detail) ? error.detail : [{ field: "", msg: error.message }]);

@@ -231,8 +231,16 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
         {"kind": "response", "test": "curb", "mode": "range", "#ratio-from": "0.2",
          "#ratio-to": "10", "#ratio-count": "6", "#opt-duration_s": "2"},
     )  # fmt: skip
+    live = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    live.goto(f"{served}/sweep.html?ids={sweep_id}")  # opened while the workers run
     seen = watch_until_done(page, sweep_id, timeout_s=180)
     assert seen[-1] == "6/6 done" and len(seen) >= 2, seen  # progress moved live
+    live.locator("#summary", has_text="6/6 done").wait_for(timeout=10_000)  # redrawn, no reload
+    live.wait_for_function(
+        "document.getElementById('plot').data"
+        ".filter(t => t.meta.role === 'sweep')[0].x.length === 6"
+    )
+    live.close()
     screenshot(page, tmp_path, "dashboard-list.png")
 
     with httpx.Client(base_url=served, timeout=30) as api:
@@ -282,6 +290,40 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert plotted(page, "envelope"), "the log decrement is not marked"
     assert "Hz" in page.locator("#plot").inner_text()
     screenshot(page, tmp_path, "dashboard-run.png")
+
+    # A batch file: a bad one is refused in the page; a good one reuses computed points at once.
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    bad, good = tmp_path / "bad-batch.json", tmp_path / "batch.json"
+    bad.write_text(json.dumps({"sweeps": [{"kind": "response", "test": "curb",
+                                           "stiffness_ratios": [0.01]}]}))  # fmt: skip
+    page.set_input_files("#batch-file", str(bad))
+    page.click("#batch-form button[type=submit]")
+    page.locator("#batch-errors li").first.wait_for()
+    assert page.locator("#batch-errors li").all_inner_texts() == [
+        "sweeps[0].stiffness_ratios[0]=0.01 is outside the allowed range 0.05..20"
+    ]
+    reuse = {"kind": "response", "test": "curb", "stiffness_ratios": [0.2, 10],
+             "options": {"duration_s": 2}}  # fmt: skip
+    good.write_text(json.dumps({"sweeps": [reuse]}))
+    page.set_input_files("#batch-file", str(good))
+    page.click("#batch-form button[type=submit]")
+    page.locator("#batch-status", has_text="Batch").wait_for()
+    batch_sweep = int(page.locator("#batch-status").inner_text().split("sweeps ")[1].split()[0])
+    watch_until_done(page, batch_sweep, timeout_s=30)
+
+    # Overlay the two from the list: tick both, press the button.
+    for overlaid in (sweep_id, batch_sweep):
+        page.check(f'tr[data-sweep-id="{overlaid}"] input[type=checkbox]')
+    page.click("#compare")
+    page.wait_for_selector("#plot[data-state=drawn]")
+    frequency = [t for t in plotted(page) if t["meta"]["metric"] == "pitch_frequency_hz"]
+    assert [t["meta"]["sweep_id"] for t in frequency] == sorted([sweep_id, batch_sweep])
+    assert frequency[1]["x"] == [0.2, 10] and frequency[1]["y"] == [
+        frequency[0]["y"][0],
+        frequency[0]["y"][-1],
+    ]  # the same inputs gave the same (reused) results
+    screenshot(page, tmp_path, "dashboard-overlay.png")
     assert console.errors == []
 
 
