@@ -18,10 +18,11 @@ function figurePath(ids) {
 
 function pointsTable(sweep, rows) {
   const response = sweep.kind === "response";
-  const unit = rows.find((r) => r.unit)?.unit ?? "";
+  const unit = rows.find((r) => r.unit)?.unit;
+  const inUnit = (label) => (unit ? `${label} (${unit})` : label);
   const head = response
     ? ["SR (–)", "Pitch frequency (Hz)", "Log decrement (–)", "Result", "Run"]
-    : ["SR (–)", `Threshold (${unit || "unit"})`, `ISO 16368 rigid (${unit || "unit"})`, "Simulations", "Wall time (s)", "Result", "Run"];
+    : ["SR (–)", inUnit("Threshold"), inUnit("ISO 16368 rigid"), "Simulations", "Wall time (s)", "Result", "Run"];
   const body = rows.map((r) => {
     const metrics = r.metrics || {};
     const run = r.has_timeseries ? el("a", { href: `/run.html?result=${r.result_id}&sweep=${sweep.id}` }, `Run ${r.result_id}`) : "–";
@@ -94,7 +95,11 @@ async function draw(ids, fetched = fetchAll(ids)) {
   const names = sweeps.map((s) => `Sweep ${s.id}`).join(" + ");
   $("title").textContent = `${names}: ${sweeps[0].scenario}${sweeps[0].kind === "response" ? " response runs" : ""}`;
   document.title = `${names} · scissorlift`;
-  setStatus($("summary"), sweeps.map((s) => `Sweep ${s.id} ${s.status}: ${progressText(s.progress)}`).join(" · "));
+  const summary = sweeps.map((s, i) => {
+    const missing = results[i].filter((r) => !r.success).length;
+    return `Sweep ${s.id} ${s.status}: ${progressText(s.progress)}${missing ? `, ${missing} without a result` : ""}`;
+  });
+  setStatus($("summary"), summary.join(" · "), results.some((rows) => rows.some((r) => !r.success)) ? "error" : "info");
   return sweeps;
 }
 

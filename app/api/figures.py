@@ -149,6 +149,7 @@ def _base_layout(fig: go.Figure, title: str) -> None:
         template="plotly_white",
         font=FONT,
         hovermode="closest",
+        showlegend=True,
         legend={"orientation": "h", "y": -0.2, "x": 0, "yanchor": "top"},
         margin={"l": 70, "r": 20, "t": 60, "b": 40},
     )
@@ -167,29 +168,35 @@ def _ratio_axis(fig: go.Figure, **where: Any) -> None:
 
 
 def _failed_note(fig: go.Figure, sweeps: Sequence[SweepData]) -> None:
-    failed = [
-        f"sweep {s.sweep_id} SR {r['stiffness_ratio']:g}: {r.get('message') or 'failed'}"
-        for s in sweeps
-        for r in s.rows
-        if not r.get("success")
+    """Name the points without a result above the plot, one line per sweep and reason."""
+    reasons: dict[tuple[int, str], list[float]] = {}
+    for sweep in sweeps:
+        for r in sweep.rows:
+            if not r.get("success"):
+                key = (sweep.sweep_id, str(r.get("message") or "failed"))
+                reasons.setdefault(key, []).append(float(r["stiffness_ratio"]))
+    if not reasons:
+        return
+    lines = [
+        f"sweep {sweep_id}, SR {', '.join(f'{x:g}' for x in ratios)}: {message}"
+        for (sweep_id, message), ratios in reasons.items()
     ]
-    if failed:
-        shown = failed[:4] + ([f"… and {len(failed) - 4} more"] if len(failed) > 4 else [])
-        fig.add_annotation(
-            text="Not drawn (no result):<br>" + "<br>".join(shown),
-            xref="paper",
-            yref="paper",
-            x=1.0,
-            y=1.01,
-            xanchor="right",
-            yanchor="bottom",
-            showarrow=False,
-            align="left",
-            bgcolor="rgba(255,255,255,0.85)",
-            bordercolor="#b91c1c",
-            font={"color": "#7f1d1d", "size": 12},
-        )
-        fig.update_layout(margin_t=70 + 16 * len(shown))
+    shown = lines[:4] + ([f"… and {len(lines) - 4} more"] if len(lines) > 4 else [])
+    fig.add_annotation(
+        text="Not drawn (no result):<br>" + "<br>".join(shown),
+        xref="paper",
+        yref="paper",
+        x=1.0,
+        y=1.01,
+        xanchor="right",
+        yanchor="bottom",
+        showarrow=False,
+        align="left",
+        bgcolor="rgba(255,255,255,0.85)",
+        bordercolor="#b91c1c",
+        font={"color": "#7f1d1d", "size": 12},
+    )
+    fig.update_layout(margin_t=70 + 16 * len(shown))
 
 
 def sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:

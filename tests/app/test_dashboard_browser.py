@@ -266,6 +266,10 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert x_axes and all(a["type"] == "log" for a in x_axes)
     assert any("stiffness ratio" in (a.get("title") or {}).get("text", "").lower() for a in x_axes)
     screenshot(page, tmp_path, "dashboard-sweep.png")
+    with page.expect_download() as download:
+        page.click(f'#downloads a[download="sweep-{sweep_id}.csv"]')
+    csv_rows = Path(download.value.path()).read_text().splitlines()
+    assert csv_rows[0].startswith("stiffness_ratio,") and len(csv_rows) == 7
 
     timings = load_times(p, f"{served}/sweep.html?ids={sweep_id}", tmp_path)
     (ARTIFACTS / "dashboard-load.json").write_text(json.dumps(timings, indent=2))

@@ -107,7 +107,14 @@ def test_failed_points_are_not_drawn_but_named():
     (points,) = traces(fig, "sweep")
     assert list(points.x) == [0.5]
     notes = " ".join(a.text for a in fig.layout.annotations)
-    assert "sweep 4 SR 2" in notes and "did not bracket" in notes
+    assert "sweep 4, SR 2: search did not bracket the threshold" in notes
+
+
+def test_points_failing_for_one_reason_are_named_on_one_line():
+    rows = [row(r, None, message="threshold scenarios are not implemented yet") for r in (1, 2, 5)]
+    fig = figures.sweeps_figure([figures.SweepData(3, "threshold", "tilt", {}, rows)])
+    (note,) = fig.layout.annotations
+    assert note.text.endswith("sweep 3, SR 1, 2, 5: threshold scenarios are not implemented yet")
 
 
 def test_overlaid_sweeps_each_get_a_trace_and_share_one_iso_line():
