@@ -5,6 +5,7 @@ Figures are Plotly figure JSON built by app.api.figures from stored rows; the pa
 
 from __future__ import annotations
 
+import math
 from pathlib import Path as FilePath
 from typing import Annotated, Any
 
@@ -13,7 +14,7 @@ from fastapi import APIRouter, Query, Response
 from fastapi.responses import FileResponse
 from pydantic import BaseModel
 
-from app.api import figures
+from app.api import figures, run_figures
 from app.api.deps import SessionsDep
 from app.api.routes import ERROR_RESPONSES, RowId, result_rows
 from app.api.schemas import COUNT_RANGES, FIELD_RANGES, MAX_FORCE_CSV_CHARS
@@ -134,7 +135,7 @@ def result_figure(result_id: RowId, sessions: SessionsDep) -> Response:
         series = sweeps.get_timeseries(session, result_id)
         payload = result.payload or {}
         target = payload.get("test") or payload.get("scenario") or "?"
-        fig = figures.run_figure(
+        fig = run_figures.run_figure(
             result.kind,
             str(target),
             result.stiffness_ratio,
@@ -143,6 +144,19 @@ def result_figure(result_id: RowId, sessions: SessionsDep) -> Response:
             series.data,
         )
     return _figure_response(fig)
+
+
+def warm_up() -> None:
+    """Build one small figure of each kind, so plotly's lazily imported validators are loaded
+    before the first page asks (the first build otherwise costs ~0.3 s more)."""
+    metrics = {"pitch_frequency_hz": 1.0, "log_decrement": 0.5}
+    row = {"stiffness_ratio": 1.0, "threshold": 7.0, "unit": "deg", "iso16368_rigid": 8.0,
+           "success": True, "metrics": metrics}  # fmt: skip
+    figures.sweeps_figure([figures.SweepData(0, "threshold", "tilt", {}, [row])]).to_json()
+    figures.sweeps_figure([figures.SweepData(0, "response", "curb", {}, [row])]).to_json()
+    columns = ["t_s", "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2"]
+    data = [[i / 200, math.sin(i / 20), 0.0, 9.81] for i in range(400)]
+    run_figures.run_figure("response", "curb", 1.0, metrics, columns, data).to_json()
 
 
 @assets.get("/vendor/plotly.min.js")

@@ -9,7 +9,7 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from app.api import dashboard, errors, figures
+from app.api import dashboard, errors
 from app.api.routes import router
 from app.api.security import BodySizeLimit
 from app.settings import Settings, get_settings
@@ -36,7 +36,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> Any:
-        threading.Thread(target=figures.warm_up, name="figure-warm-up", daemon=True).start()
+        threading.Thread(target=dashboard.warm_up, name="figure-warm-up", daemon=True).start()
         yield
         engine.dispose()
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from app.api import figures
+from app.api import dashboard, figures, run_figures
 from sim.limits import InputError
 
 PROVENANCE = {
@@ -171,7 +171,7 @@ def damped_series(frequency: float, decrement: float, duration: float = 6.0, rat
 
 def test_run_figure_has_three_acceleration_panels_with_units():
     columns, data = damped_series(1.0, 0.3)
-    fig = figures.run_figure("response", "curb", 1.0, {}, columns, data)
+    fig = run_figures.run_figure("response", "curb", 1.0, {}, columns, data)
     signals = traces(fig, "signal")
     assert [t.meta["column"] for t in signals] == columns[1:]
     assert [len(t.y) for t in signals] == [len(data)] * 3
@@ -186,7 +186,7 @@ def test_run_figure_marks_frequency_and_log_decrement_where_the_signal_has_them(
     columns, data = damped_series(frequency, decrement)
     metrics = {"pitch_frequency_hz": frequency, "log_decrement": decrement, "impact_time_s": 0.0,
                "log_decrement_cycles": 3.0}  # fmt: skip
-    fig = figures.run_figure("response", "curb", 1.0, metrics, columns, data)
+    fig = run_figures.run_figure("response", "curb", 1.0, metrics, columns, data)
     period_lines = [s.x0 for s in fig.layout.shapes if s.type == "line"]
     assert len(period_lines) == 4
     steps = [b - a for a, b in zip(period_lines, period_lines[1:], strict=False)]
@@ -210,7 +210,7 @@ def test_run_figure_adds_the_input_force_of_a_fall_arrest():
     columns, data = damped_series(1.0, 0.3, duration=1.0)
     columns = [*columns, "input_force_N"]
     data = [[*r, 1000.0 * r[0]] for r in data]
-    fig = figures.run_figure("threshold", "fall-arrest", 0.5, None, columns, data)
+    fig = run_figures.run_figure("threshold", "fall-arrest", 0.5, None, columns, data)
     assert [t.meta["column"] for t in traces(fig, "signal")][-1] == "input_force_N"
     assert "Input force (N)" in [a.text for a in fig.layout.annotations]
     assert traces(fig, "envelope") == []  # no metrics: nothing is marked
@@ -221,8 +221,8 @@ def test_figures_serialise_to_plain_json():
     parsed = json.loads(fig.to_json())
     assert parsed["data"][0]["x"] == [0.2, 0.5, 1, 2, 5, 10]  # lists, not base64 typed arrays
     with pytest.raises(InputError):
-        figures.run_figure("response", "curb", 1.0, {}, ["t_s"], [[0.0]])
+        run_figures.run_figure("response", "curb", 1.0, {}, ["t_s"], [[0.0]])
 
 
 def test_warm_up_builds_every_kind_of_figure():
-    figures.warm_up()  # raises if any builder breaks on a minimal row
+    dashboard.warm_up()  # raises if any builder breaks on a minimal row
