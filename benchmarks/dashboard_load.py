@@ -1,15 +1,16 @@
 """How long the sweep page takes to draw a finished sweep, in headless Chromium.
 
 Starts `scissorlift serve` on a temporary SQLite file with 2 local workers, runs a real sweep
-(default: six curb response runs, SR 0.2..10), then loads /sweep.html?ids=N and prints the time from
-navigation start to the figure drawn, for a first visit (empty browser profile) and for returning
-visits (plotly.js in the browser's code cache), with where the time goes.
+(default: the tilt-table threshold at six ratios, SR 0.2..10, coarse search), then loads
+/sweep.html?ids=N and prints the time from navigation start to the figure drawn, for a first
+visit (empty browser profile) and for returning visits (plotly.js in the browser's code cache),
+with where the time goes.
 
     .venv/bin/python benchmarks/dashboard_load.py
     .venv/bin/python benchmarks/dashboard_load.py --server http://127.0.0.1:8000 --sweep 3
     .venv/bin/python benchmarks/dashboard_load.py --screenshot docs/img/sweep-page.png
-    .venv/bin/python benchmarks/dashboard_load.py --body '{"scenario": "tilt",
-        "stiffness_ratios": [0.2, 0.5, 1, 2, 5, 10], "options": {"resolution": "coarse"}}'
+    .venv/bin/python benchmarks/dashboard_load.py --body '{"kind": "response", "test": "curb",
+        "stiffness_ratios": [0.2, 0.5, 1, 2, 5, 10], "options": {}}'
 """
 
 from __future__ import annotations
@@ -32,10 +33,9 @@ import httpx
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
 DEFAULT_BODY = {
-    "kind": "response",
-    "test": "curb",
+    "scenario": "tilt",
     "stiffness_ratios": [0.2, 0.437, 0.956, 2.09, 4.57, 10],
-    "options": {},
+    "options": {"resolution": "coarse"},
 }
 TIMINGS_JS = """() => {
   const nav = performance.getEntriesByType('navigation')[0];

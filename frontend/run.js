@@ -11,11 +11,16 @@ function labelled(name) {
   return [name.replace(/_/g, " "), "–"];
 }
 
-function metricsTable(metrics) {
-  const rows = Object.entries(metrics || {}).map(([name, value]) => {
+function metricsTable(row) {
+  const results = [];
+  if (row && row.threshold !== null && row.threshold !== undefined) {
+    results.push(["threshold", row.threshold, row.unit || "–"], ["ISO 16368 rigid value", row.iso16368_rigid, row.unit || "–"]);
+  }
+  const resultRows = results.map(([label, value, unit]) => el("tr", {}, el("th", { scope: "row" }, label), el("td", { class: "num" }, fmt(value)), el("td", {}, unit)));
+  const rows = resultRows.concat(Object.entries((row && row.metrics) || {}).map(([name, value]) => {
     const [label, unit] = labelled(name);
     return el("tr", {}, el("th", { scope: "row" }, label), el("td", { class: "num" }, fmt(value)), el("td", {}, unit));
-  });
+  }));
   if (!rows.length) return el("p", {}, "This run stored no metrics.");
   return el(
     "div",
@@ -59,7 +64,7 @@ async function main() {
         ? `Computed by code ${prov.code_version ?? "unknown"} on ${prov.engine ?? "unknown engine"}, time step ${prov.time_step_s ?? "?"} s, parameters ${String(prov.params_hash ?? "unknown").slice(0, 12)}.`
         : "",
     );
-    $("metrics").replaceChildren(metricsTable(row ? row.metrics : null));
+    $("metrics").replaceChildren(metricsTable(row));
   } catch (error) {
     setStatus($("summary"), `Could not draw the run: ${error.message}`, "error");
     $("plot").dataset.state = "error";

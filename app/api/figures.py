@@ -135,7 +135,7 @@ def provenance_cells(row: dict[str, Any]) -> list[Any]:
 
 def hover(quantity: str, unit: str, sweep_name: str) -> str:
     return (
-        "SR %{x:.3g}<br>" + f"{quantity} %{{y:.4g}} {unit}<br>"
+        "SR %{x:.3~g}<br>" + f"{quantity} %{{y:.4~g}} {unit}<br>"
         "result %{customdata[0]} (%{customdata[7]}): %{customdata[1]} simulation(s), "
         "%{customdata[2]} s<br>code %{customdata[3]}<br>params %{customdata[4]}, "
         "dt %{customdata[5]} s<br>%{customdata[6]}" + f"<extra>{sweep_name}</extra>"

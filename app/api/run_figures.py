@@ -108,7 +108,8 @@ def run_figure(
         else:
             text = f"{name} {metrics[metric]:.2f} Hz"
         _panel_note(fig, panels.index(column) + 1, text)
-    title = f"{kind} run: {target}, SR {stiffness_ratio:g} (cf. thesis Figs. 10–12)"
+    what = f"{target} response run" if kind == "response" else f"{target} run"
+    title = f"{what.capitalize()} at SR {stiffness_ratio:g} (cf. thesis Figs. 10–12)"
     base_layout(fig, title)
     fig.update_layout(height=190 * len(panels) + 150, showlegend=False)
     fig.update_xaxes(title_text="Time (s)", row=len(panels), col=1)

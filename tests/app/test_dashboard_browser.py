@@ -1,13 +1,15 @@
 """The dashboard in headless Chromium against `serve` on a temporary SQLite file with 2 workers.
 
-Submits sweeps through the form, watches them finish, checks the plotted points against the API,
-opens a run page, and saves a screenshot of each page under the test's tmp dir and test-artifacts/.
+Submits a real threshold sweep through the form, watches it finish, checks the plotted points
+against the API, uploads a batch, overlays two sweeps, opens run pages, and saves a screenshot of
+each page under the test's tmp dir and test-artifacts/ (git-ignored).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -19,7 +21,7 @@ from typing import Any
 import httpx
 import pytest
 
-from tests.app.test_e2e import free_port, physics_ready
+from tests.app.test_e2e import free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
@@ -216,7 +218,7 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
     assert console.errors == []
 
 
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(300)
 def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     served: str, browser: Any, tmp_path: Path
 ):
@@ -225,15 +227,16 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
-    # six log-spaced ratios 0.2..10, short response runs (cheap: ~1 s of CPU each)
+    # A real tilt-table threshold sweep (thesis Fig. 14): six log-spaced ratios 0.2..10, coarse
+    # search (~2.5 s of CPU a point).
     sweep_id = submit_through_the_form(
         page,
-        {"kind": "response", "test": "curb", "mode": "range", "#ratio-from": "0.2",
-         "#ratio-to": "10", "#ratio-count": "6", "#opt-duration_s": "2"},
+        {"kind": "threshold", "scenario": "tilt", "mode": "range", "#ratio-from": "0.2",
+         "#ratio-to": "10", "#ratio-count": "6", "#opt-resolution": "coarse"},
     )  # fmt: skip
     live = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
     live.goto(f"{served}/sweep.html?ids={sweep_id}")  # opened while the workers run
-    seen = watch_until_done(page, sweep_id, timeout_s=180)
+    seen = watch_until_done(page, sweep_id, timeout_s=240)
     assert seen[-1] == "6/6 done" and len(seen) >= 2, seen  # progress moved live
     live.locator("#summary", has_text="6/6 done").wait_for(timeout=10_000)  # redrawn, no reload
     live.wait_for_function(
@@ -246,25 +249,34 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     with httpx.Client(base_url=served, timeout=30) as api:
         results = api.get(f"/api/sweeps/{sweep_id}/results").json()
     assert [r["stiffness_ratio"] for r in results] == [0.2, 0.437, 0.956, 2.09, 4.57, 10]
-    assert all(r["success"] and r["has_timeseries"] for r in results)
+    assert all(r["success"] and r["unit"] == "deg" for r in results), results
 
     page.click(f'a[href="/sweep.html?ids={sweep_id}"]')
     page.wait_for_selector("#plot[data-state=drawn]")
-    traces = {t["meta"]["metric"]: t for t in plotted(page)}
-    assert traces["pitch_frequency_hz"]["x"] == [r["stiffness_ratio"] for r in results]
-    assert traces["pitch_frequency_hz"]["y"] == [
-        r["metrics"]["pitch_frequency_hz"] for r in results
-    ]
-    # a 2 s run may hold too few pitch cycles for a log decrement (stored as null): not drawn
-    decrements = [(r["stiffness_ratio"], r["metrics"]["log_decrement"]) for r in results]
-    drawn = [(x, d) for x, d in decrements if d is not None]
-    curve = traces["log_decrement"]
-    assert list(zip(curve["x"], curve["y"], strict=True)) == drawn
-    assert page.locator(f'table[data-sweep-id="{sweep_id}"] tbody tr').count() == 6
+    (points,) = plotted(page)
+    assert points["x"] == [r["stiffness_ratio"] for r in results]
+    assert points["y"] == [r["threshold"] for r in results]  # one point per ratio, as stored
+    (thesis,) = plotted(page, "thesis")
+    assert dict(zip(thesis["x"], thesis["y"], strict=True)) == {0.2: 6.55, 1: 7.21, 10: 7.39}
+    (iso,) = plotted(page, "iso16368")
+    assert iso["y"] == [results[0]["iso16368_rigid"]] * 2
     layout = page.evaluate("document.getElementById('plot').layout")
-    x_axes = [v for k, v in layout.items() if k.startswith("xaxis")]
-    assert x_axes and all(a["type"] == "log" for a in x_axes)
-    assert any("stiffness ratio" in (a.get("title") or {}).get("text", "").lower() for a in x_axes)
+    assert layout["xaxis"]["type"] == "log"
+    assert "stiffness ratio" in layout["xaxis"]["title"]["text"].lower()
+    assert layout["yaxis"]["title"]["text"] == "Tilt-table rollover angle (deg)"
+    assert page.locator(f'table[data-sweep-id="{sweep_id}"] tbody tr').count() == 6
+    # Hovering a point shows what produced it.
+    point = page.locator("#plot .scatterlayer .trace").first.locator(".point").nth(2)
+    box = point.bounding_box()
+    assert box is not None
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.wait_for_selector(".hoverlayer .hovertext")
+    hover = page.evaluate("document.querySelector('.hoverlayer').textContent")
+    produced = results[2]
+    assert f"result {produced['result_id']}" in hover and "SR 0.956" in hover
+    assert produced["provenance"]["code_version"] in hover and "deg" in hover
+    screenshot(page, tmp_path, "dashboard-sweep-hover.png")
+    page.mouse.move(5, 5)
     screenshot(page, tmp_path, "dashboard-sweep.png")
     with page.expect_download() as download:
         page.click(f'#downloads a[download="sweep-{sweep_id}.csv"]')
@@ -283,19 +295,8 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     screenshot(page, tmp_path, "dashboard-sweep-narrow.png")
     page.set_viewport_size({"width": 1280, "height": 800})
 
-    marked = next(r for r in results if r["metrics"]["log_decrement"] is not None)
-    page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={sweep_id}"]')
-    page.wait_for_selector("#plot[data-state=drawn]")
-    signals = plotted(page, "signal")
-    assert [t["meta"]["column"] for t in signals] == [
-        "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2",
-    ]  # fmt: skip
-    assert all(len(t["y"]) == len(signals[0]["x"]) > 300 for t in signals)  # 2 s at 200 Hz
-    assert plotted(page, "envelope"), "the log decrement is not marked"
-    assert "Hz" in page.locator("#plot").inner_text()
-    screenshot(page, tmp_path, "dashboard-run.png")
-
-    # A batch file: a bad one is refused in the page; a good one reuses computed points at once.
+    # A batch file: a bad one is refused in the page; a good one queues a tilt sweep whose points
+    # are reused at once, short curb response runs and a fall arrest (both keep time series).
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
     bad, good = tmp_path / "bad-batch.json", tmp_path / "batch.json"
@@ -307,27 +308,56 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert page.locator("#batch-errors li").all_inner_texts() == [
         "sweeps[0].stiffness_ratios[0]=0.01 is outside the allowed range 0.05..20"
     ]
-    reuse = {"kind": "response", "test": "curb", "stiffness_ratios": [0.2, 10],
-             "options": {"duration_s": 2}}  # fmt: skip
-    good.write_text(json.dumps({"sweeps": [reuse]}))
+    batch = [
+        {"scenario": "tilt", "stiffness_ratios": [0.2, 10], "options": {"resolution": "coarse"}},
+        {"kind": "response", "test": "curb", "stiffness_ratios": [1, 4],
+         "options": {"duration_s": 3}},
+        {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"resolution": "coarse"}},
+    ]  # fmt: skip
+    good.write_text(json.dumps({"sweeps": batch}))
     page.set_input_files("#batch-file", str(good))
     page.click("#batch-form button[type=submit]")
     page.locator("#batch-status", has_text="Batch").wait_for()
-    batch_sweep = int(page.locator("#batch-status").inner_text().split("sweeps ")[1].split()[0])
-    watch_until_done(page, batch_sweep, timeout_s=30)
+    text = page.locator("#batch-status").inner_text()
+    tilt_again, curb, fall = (int(word) for word in re.findall(r"(\d+) \(", text))
+    assert f"{tilt_again} (done)" in text  # every point reused
+    for batch_sweep in (curb, fall):
+        watch_until_done(page, batch_sweep, timeout_s=120)
 
-    # Overlay the two from the list: tick both, press the button.
-    for overlaid in (sweep_id, batch_sweep):
+    # Overlay the two tilt sweeps from the list: tick both, press the button.
+    for overlaid in (sweep_id, tilt_again):
         page.check(f'tr[data-sweep-id="{overlaid}"] input[type=checkbox]')
     page.click("#compare")
     page.wait_for_selector("#plot[data-state=drawn]")
-    frequency = [t for t in plotted(page) if t["meta"]["metric"] == "pitch_frequency_hz"]
-    assert [t["meta"]["sweep_id"] for t in frequency] == sorted([sweep_id, batch_sweep])
-    assert frequency[1]["x"] == [0.2, 10] and frequency[1]["y"] == [
-        frequency[0]["y"][0],
-        frequency[0]["y"][-1],
-    ]  # the same inputs gave the same (reused) results
+    first, second = plotted(page)
+    assert [first["meta"]["sweep_id"], second["meta"]["sweep_id"]] == [sweep_id, tilt_again]
+    assert second["x"] == [0.2, 10] and second["y"] == [first["y"][0], first["y"][-1]]
     screenshot(page, tmp_path, "dashboard-overlay.png")
+
+    # A run page: the curb run's three accelerations with frequency and log decrement marked.
+    with httpx.Client(base_url=served, timeout=30) as api:
+        runs = api.get(f"/api/sweeps/{curb}/results").json()
+        (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
+    marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)
+    page.goto(f"{served}/sweep.html?ids={curb}")
+    page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={curb}"]')
+    page.wait_for_selector("#plot[data-state=drawn]")
+    signals = plotted(page, "signal")
+    assert [t["meta"]["column"] for t in signals] == [
+        "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2",
+    ]  # fmt: skip
+    assert all(len(t["y"]) == len(signals[0]["x"]) > 500 for t in signals)  # 3 s at 200 Hz
+    assert plotted(page, "envelope"), "the log decrement is not marked"
+    assert f"pitch {marked['metrics']['pitch_frequency_hz']:.2f} Hz" in page.inner_text("#plot")
+    screenshot(page, tmp_path, "dashboard-run.png")
+
+    # The fall arrest's run page adds the input force under the accelerations (thesis Fig. 12).
+    assert fall_run["success"] and fall_run["has_timeseries"], fall_run
+    page.goto(f"{served}/run.html?result={fall_run['result_id']}&sweep={fall}")
+    page.wait_for_selector("#plot[data-state=drawn]")
+    columns = [t["meta"]["column"] for t in plotted(page, "signal")]
+    assert columns == ["accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2", "input_force_N"]
+    screenshot(page, tmp_path, "dashboard-run-fall-arrest.png")
     assert console.errors == []
 
 
@@ -350,40 +380,3 @@ def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
     finally:
         context.close()
     return {"first_visit_ms": round(drawn[0]), "returning_visit_ms": round(drawn[-1])}
-
-
-@pytest.mark.slow
-@pytest.mark.timeout(900)
-@pytest.mark.skipif(physics_ready() is not None, reason=str(physics_ready()))
-def test_a_threshold_sweep_from_the_form_is_plotted_with_thesis_and_iso_values(
-    served: str, browser: Any, tmp_path: Path
-):
-    _p, chromium = browser
-    console = Console()
-    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
-    page.goto(f"{served}/")
-    page.wait_for_selector("body[data-ready]")
-    sweep_id = submit_through_the_form(
-        page,
-        {"kind": "threshold", "scenario": "tilt", "#ratios": "0.5, 2",
-         "#opt-resolution": "coarse"},
-    )  # fmt: skip
-    watch_until_done(page, sweep_id, timeout_s=800)
-    with httpx.Client(base_url=served, timeout=30) as api:
-        results = api.get(f"/api/sweeps/{sweep_id}/results").json()
-    assert all(r["success"] for r in results), results
-    page.goto(f"{served}/sweep.html?ids={sweep_id}")
-    page.wait_for_selector("#plot[data-state=drawn]")
-    (points,) = plotted(page)
-    assert points["x"] == [0.5, 2.0]
-    assert points["y"] == [r["threshold"] for r in results]
-    (thesis,) = plotted(page, "thesis")
-    assert dict(zip(thesis["x"], thesis["y"], strict=True)) == {0.2: 6.55, 1: 7.21, 10: 7.39}
-    (iso,) = plotted(page, "iso16368")
-    assert iso["y"][0] == results[0]["iso16368_rigid"]
-    unit = results[0]["unit"]
-    assert page.evaluate("document.getElementById('plot').layout.yaxis.title.text").endswith(
-        f"({unit})"
-    )
-    screenshot(page, tmp_path, "dashboard-sweep-threshold.png")
-    assert console.errors == []
