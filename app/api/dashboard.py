@@ -28,12 +28,15 @@ assets = APIRouter(include_in_schema=False)
 MAX_OVERLAID_SWEEPS = 8
 PLOTLY_JS = FilePath(plotly.__file__).parent / "package_data" / "plotly.min.js"
 RESOLUTIONS = ["coarse", "normal", "fine"]
-OPTION_SCOPES = {  # which sweeps an option applies to (app.api.schemas.SweepIn enforces the same)
-    "platform_height_m": {"kinds": ["threshold", "response"]},
-    "loads": {"kinds": ["threshold", "response"]},
+# Which sweeps' simulations read each option: the form offers an option only there. SweepIn also
+# rejects drop_height_m, force_csv and duration_s elsewhere. platform_height_m and loads pass the
+# API's checks but no scenario or response run reads them yet, so the form does not offer them.
+OPTION_SCOPES: dict[str, dict[str, list[str]]] = {
+    "platform_height_m": {"kinds": []},
+    "loads": {"kinds": []},
     "time_step_s": {"kinds": ["threshold", "response"]},
     "resolution": {"kinds": ["threshold"]},
-    "speed_m_per_s": {"kinds": ["threshold", "response"]},
+    "speed_m_per_s": {"kinds": ["response"]},
     "drop_height_m": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
     "force_csv": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
     "duration_s": {"kinds": ["response"]},

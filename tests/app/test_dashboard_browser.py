@@ -194,6 +194,20 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
                 "options": {"duration_s": 2, "speed_m_per_s": 0.29}}  # fmt: skip
         assert page.evaluate("b => window.scissorlift.validateSweep(b)", good) == []
 
+        # The form offers an option only where a simulation reads it.
+        shown = {"threshold": ["time_step_s", "resolution"],
+                 "response": ["time_step_s", "speed_m_per_s", "duration_s"]}  # fmt: skip
+        for kind, names in shown.items():
+            page.select_option("#kind", kind)
+            visible = page.eval_on_selector_all(
+                "[data-option]", "nodes => nodes.filter(n => !n.hidden).map(n => n.dataset.option)"
+            )
+            assert sorted(visible) == sorted(names), kind
+        page.select_option("#kind", "threshold")
+        page.select_option("#scenario", "fall-arrest")
+        assert page.is_visible("#opt-drop_height_m") and page.is_visible("#opt-force_csv")
+        page.select_option("#scenario", "tilt")
+
         # Keyboard only: Tab from the top reaches the skip link first, then the form's fields.
         page.keyboard.press("Tab")
         assert page.evaluate("document.activeElement.textContent") == "Skip to content"
