@@ -11,6 +11,7 @@ import json
 import os
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -206,6 +207,11 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
         page.select_option("#kind", "threshold")
         page.select_option("#scenario", "fall-arrest")
         assert page.is_visible("#opt-drop_height_m") and page.is_visible("#opt-force_csv")
+        force = tmp_path / "lanyard.csv"
+        force.write_text("time_s,force_N\n0,0\n0.1,6000\n0.3,0\n")
+        page.set_input_files("#opt-force_csv", str(force))  # checked by POST /api/force-histories
+        page.locator("#force-help", has_text="samples").wait_for()
+        assert page.inner_text("#force-help") == "3 samples over 0.300 s, peak 6000 N"
         page.select_option("#scenario", "tilt")
 
         # Keyboard only: Tab from the top reaches the skip link first, then the form's fields.
@@ -376,8 +382,8 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
 
 
 def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
-    """Navigation start to the figure drawn: first visit, and a returning visit (whose browser
-    has plotly.js compiled in its code cache, as a user's browser does after two visits)."""
+    """Navigation start to the figure drawn: the first visit, and the median of returning visits
+    (the browser has plotly.js compiled in its code cache, as a user's does after two visits)."""
     profile = tmp_path / "chromium-profile"
     context = p.chromium.launch_persistent_context(
         str(profile), executable_path=str(CHROMIUM), headless=True,
@@ -385,7 +391,7 @@ def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
     )  # fmt: skip
     drawn = []
     try:
-        for _ in range(3):
+        for _ in range(5):
             page = context.new_page()
             page.goto(url)
             page.wait_for_selector("#plot[data-state=drawn]")
@@ -393,4 +399,8 @@ def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
             page.close()
     finally:
         context.close()
-    return {"first_visit_ms": round(drawn[0]), "returning_visit_ms": round(drawn[-1])}
+    # Chromium keeps compiled code from the third load of a script on (the second produces it).
+    return {
+        "first_visit_ms": round(drawn[0]),
+        "returning_visit_ms": round(statistics.median(drawn[2:])),
+    }
