@@ -24,10 +24,10 @@ function updateVisibility() {
   const scenario = $("scenario").value;
   for (const node of document.querySelectorAll("[data-for-kind]")) node.hidden = node.dataset.forKind !== kind();
   for (const node of document.querySelectorAll("[data-ratio-mode]")) node.hidden = node.dataset.ratioMode !== ratioMode();
+  const target = kind() === "threshold" ? scenario : $("test").value;
   for (const node of document.querySelectorAll("[data-option]")) {
     const scope = state.limits.options[node.dataset.option];
-    const applies = scope.kinds.includes(kind()) && (!scope.scenarios || scope.scenarios.includes(scenario));
-    node.hidden = !applies;
+    node.hidden = !(scope[kind()] || []).includes(target);
   }
   updatePreview();
 }
@@ -260,7 +260,7 @@ async function main() {
   renderNav("/");
   state.limits = await api("/limits");
   fillLimits(state.limits);
-  for (const id of ["kind", "scenario"]) $(id).addEventListener("change", updateVisibility);
+  for (const id of ["kind", "scenario", "test"]) $(id).addEventListener("change", updateVisibility);
   for (const radio of document.querySelectorAll('input[name="ratio-mode"]')) radio.addEventListener("change", updateVisibility);
   for (const id of ["ratio-from", "ratio-to", "ratio-count"]) $(id).addEventListener("input", updatePreview);
   $("opt-force_csv").addEventListener("change", loadForceHistory);

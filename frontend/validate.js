@@ -148,13 +148,18 @@ export function validateSweep(body, limits, prefix = "") {
   } else if (kind === "response" && (!has("test") || has("scenario"))) {
     whole(`kind=response needs test (one of ${limits.response_tests.join(", ")}) and no scenario`);
   } else {
+    const given = (name) => options[name] !== undefined && options[name] !== null;
     for (const name of ["drop_height_m", "force_csv"]) {
-      if (options[name] !== undefined && options[name] !== null && body.scenario !== "fall-arrest") {
+      if (given(name) && body.scenario !== "fall-arrest") {
         whole(`options.${name} applies only to scenario fall-arrest`);
         return errors;
       }
     }
-    if (options.duration_s !== undefined && options.duration_s !== null && kind !== "response") {
+    if (given("speed_m_per_s") && kind === "threshold" && body.scenario !== "pothole") {
+      whole("options.speed_m_per_s applies only to scenario pothole (the curb threshold is a speed) and to kind=response");
+      return errors;
+    }
+    if (given("duration_s") && kind !== "response") {
       whole("options.duration_s applies only to kind=response");
     }
   }

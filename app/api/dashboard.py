@@ -28,18 +28,20 @@ assets = APIRouter(include_in_schema=False)
 MAX_OVERLAID_SWEEPS = 8
 PLOTLY_JS = FilePath(plotly.__file__).parent / "package_data" / "plotly.min.js"
 RESOLUTIONS = ["coarse", "normal", "fine"]
-# Which sweeps' simulations read each option: the form offers an option only there. SweepIn also
-# rejects drop_height_m, force_csv and duration_s elsewhere. platform_height_m and loads pass the
-# API's checks but no scenario or response run reads them yet, so the form does not offer them.
+# Where each option is read: the threshold scenarios and response tests whose simulations use it.
+# The form offers an option only there. SweepIn refuses drop_height_m, force_csv, speed_m_per_s
+# and duration_s elsewhere; sim.scenarios refuses an option a scenario does not use.
+ALL_SCENARIOS = list(limits.SCENARIOS)
+ALL_TESTS = list(limits.RESPONSE_TESTS)
 OPTION_SCOPES: dict[str, dict[str, list[str]]] = {
-    "platform_height_m": {"kinds": []},
-    "loads": {"kinds": []},
-    "time_step_s": {"kinds": ["threshold", "response"]},
-    "resolution": {"kinds": ["threshold"]},
-    "speed_m_per_s": {"kinds": ["response"]},
-    "drop_height_m": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
-    "force_csv": {"kinds": ["threshold"], "scenarios": ["fall-arrest"]},
-    "duration_s": {"kinds": ["response"]},
+    "platform_height_m": {"threshold": ALL_SCENARIOS, "response": []},
+    "loads": {"threshold": ALL_SCENARIOS, "response": []},
+    "time_step_s": {"threshold": ALL_SCENARIOS, "response": ALL_TESTS},
+    "resolution": {"threshold": ALL_SCENARIOS, "response": []},
+    "speed_m_per_s": {"threshold": ["pothole"], "response": ALL_TESTS},
+    "drop_height_m": {"threshold": ["fall-arrest"], "response": []},
+    "force_csv": {"threshold": ["fall-arrest"], "response": []},
+    "duration_s": {"threshold": [], "response": ALL_TESTS},
 }
 
 

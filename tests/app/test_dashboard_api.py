@@ -35,14 +35,16 @@ def test_limits_are_sim_limits_with_the_api_wording(client: TestClient):
     assert body["counts"]["stiffness_ratios"]["text"] == "1..60"
     assert body["scenarios"] == list(limits.SCENARIOS)
     assert body["response_tests"] == list(limits.RESPONSE_TESTS)
-    assert body["options"]["drop_height_m"] == {
-        "kinds": ["threshold"],
-        "scenarios": ["fall-arrest"],
-    }
+    assert body["options"]["drop_height_m"] == {"threshold": ["fall-arrest"], "response": []}
+    speed = body["options"]["speed_m_per_s"]
+    assert speed == {"threshold": ["pothole"], "response": ["curb", "pothole"]}
 
 
 def test_every_sweep_option_has_a_scope_and_the_resolutions_match_the_schema():
     assert set(dashboard.OPTION_SCOPES) == set(SweepOptions.model_fields)
+    for scope in dashboard.OPTION_SCOPES.values():
+        assert set(scope["threshold"]) <= set(limits.SCENARIOS)
+        assert set(scope["response"]) <= set(limits.RESPONSE_TESTS)
     annotation = str(SweepOptions.model_fields["resolution"].annotation)
     assert all(f"'{r}'" in annotation for r in dashboard.RESOLUTIONS)
 
@@ -116,3 +118,13 @@ def test_the_dashboard_pages_are_served_at_the_root(store: Store, tmp_path: Path
         common = c.get("/common.js").text
         assert '"/diagnosis.html"' in common and '"Diagnosis"' in common  # the shared nav bar
         assert c.get("/api/health").status_code == 200  # the mount does not shadow /api
+
+
+def test_the_form_offers_a_threshold_option_exactly_where_its_scenario_reads_it():
+    from sim.scenarios.common import SCENARIO_OPTIONS
+
+    common = {"time_step_s", "resolution", "platform_height_m", "loads"}  # Options.from_spec
+    for scenario in limits.SCENARIOS:
+        offered = {n for n, s in dashboard.OPTION_SCOPES.items() if scenario in s["threshold"]}
+        read = common | (set(SCENARIO_OPTIONS[scenario]) & set(SweepOptions.model_fields))
+        assert offered == read, scenario

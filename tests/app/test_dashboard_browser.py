@@ -159,6 +159,7 @@ BAD_SWEEPS = [
     {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"drop_height_m": 2.0}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"duration_s": 2.0}},
+    {"scenario": "curb", "stiffness_ratios": [1], "options": {"speed_m_per_s": 1.0}},
     {"scenario": "flip", "stiffness_ratios": [1], "options": {}},
     {"kind": "response", "stiffness_ratios": [1], "options": {}},
     {"kind": "response", "test": "curb", "scenario": "tilt", "stiffness_ratios": [1]},
@@ -196,17 +197,22 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
         assert page.evaluate("b => window.scissorlift.validateSweep(b)", good) == []
 
         # The form offers an option only where a simulation reads it.
-        shown = {"threshold": ["time_step_s", "resolution"],
-                 "response": ["time_step_s", "speed_m_per_s", "duration_s"]}  # fmt: skip
-        for kind, names in shown.items():
+        common = ["time_step_s", "resolution", "platform_height_m", "loads"]
+        shown = [
+            ("threshold", "#scenario", "tilt", common),
+            ("threshold", "#scenario", "pothole", [*common, "speed_m_per_s"]),
+            ("threshold", "#scenario", "fall-arrest", [*common, "drop_height_m", "force_csv"]),
+            ("response", "#test", "curb", ["time_step_s", "speed_m_per_s", "duration_s"]),
+        ]
+        for kind, select, target, names in shown:
             page.select_option("#kind", kind)
+            page.select_option(select, target)
             visible = page.eval_on_selector_all(
                 "[data-option]", "nodes => nodes.filter(n => !n.hidden).map(n => n.dataset.option)"
             )
-            assert sorted(visible) == sorted(names), kind
+            assert sorted(visible) == sorted(names), target
         page.select_option("#kind", "threshold")
         page.select_option("#scenario", "fall-arrest")
-        assert page.is_visible("#opt-drop_height_m") and page.is_visible("#opt-force_csv")
         force = tmp_path / "lanyard.csv"
         force.write_text("time_s,force_N\n0,0\n0.1,6000\n0.3,0\n")
         page.set_input_files("#opt-force_csv", str(force))  # checked by POST /api/force-histories
