@@ -164,7 +164,7 @@ def fall_arrest_rear_lift_mm(
 
     def rhs(t: float, y: np.ndarray) -> list[float]:
         theta, omega = y
-        f = float(np.interp(t, times_s, force_n, left=0.0, right=0.0))
+        f = float(np.interp(t, times_s, force_n, left=0.0, right=float(force_n[-1])))
         moment = f * arm(fx, fz, theta) - m * g * (-arm(cx, cz, theta))
         if theta <= 0.0 and moment < 0.0:
             return [0.0 if omega <= 0 else omega, 0.0 if omega <= 0 else moment / inertia]

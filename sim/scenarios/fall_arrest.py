@@ -3,7 +3,9 @@ unloaded platform. Outcome: the greatest rear-wheel lift height, mm, and whether
 
 The force acts along -Z at mid-span of the top rail at the deck's front end (deployed extension,
 where a worker falling over the front rail hangs), 1.05 m above the floor. The histories are the
-rebuilt 1.83 m and 3.35 m drops (sim.scenarios.lanyard) or a user's CSV. Rear-wheel lift is the
+rebuilt 1.83 m and 3.35 m drops (sim.scenarios.lanyard) or a user's CSV; past its last sample the
+history holds its last value (a hanging worker keeps pulling; dropping to zero would release the
+rail with an impulse that never happened). Rear-wheel lift is the
 clearance between each rear wheel's lowest point and the road, averaged over the two rear wheels
 (the load is symmetric). Tip-over criterion: the CG passes over the front wheels' ground line.
 """
@@ -55,7 +57,7 @@ def run(options: Options) -> ThresholdResult:
     model.external_loads.append(
         ExternalLoad(
             model.platform_point_local(x, y, above),
-            lambda t: (0.0, 0.0, -float(np.interp(t, times, forces, left=0.0, right=0.0))),
+            lambda t: (0.0, 0.0, -float(np.interp(t, times, forces, left=0.0, right=forces[-1]))),
         )
     )
     front_x = g["wheel_centre_x_m"] + g["wheelbase_m"] / 2
