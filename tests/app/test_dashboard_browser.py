@@ -8,12 +8,9 @@ each page under the test's tmp dir and test-artifacts/ (git-ignored).
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import statistics
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -22,7 +19,7 @@ from typing import Any
 import httpx
 import pytest
 
-from tests.app.test_e2e import free_port
+from tests.app.serving import serving
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
@@ -38,31 +35,8 @@ pytestmark = [
 @pytest.fixture(scope="module")
 def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """`scissorlift serve` with its 2 local workers on a fresh SQLite file; yields the base URL."""
-    port = free_port()
-    url = f"sqlite:///{tmp_path_factory.mktemp('dashboard') / 'scissorlift.db'}"
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    env.pop("SCISSORLIFT_API_TOKEN", None)
-    serve = subprocess.Popen(
-        [sys.executable, "-m", "cli.service", "serve", "--port", str(port), "--workers", "2",
-         "--db", url],
-        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
-    base = f"http://127.0.0.1:{port}"
-    try:
-        assert serve.stdout is not None
-        assert f"{base}/" in serve.stdout.readline()
-        with httpx.Client(base_url=base, timeout=30) as client:
-            for _ in range(150):
-                try:
-                    if client.get("/api/health").json()["live_workers"] == 2:
-                        break
-                except httpx.TransportError:
-                    pass
-                time.sleep(0.2)
+    with serving(tmp_path_factory.mktemp("dashboard")) as base:
         yield base
-    finally:
-        serve.terminate()
-        serve.wait(60)
 
 
 @pytest.fixture(scope="module")

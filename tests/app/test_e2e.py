@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import socket
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -16,8 +12,7 @@ import typer
 from typer.testing import CliRunner
 
 from cli.service import register
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.app.serving import serving
 
 
 def physics_ready() -> str | None:
@@ -29,39 +24,11 @@ def physics_ready() -> str | None:
     return None
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @pytest.fixture
 def served(tmp_path: Path) -> Iterator[str]:
     """`serve` with 2 local workers on a temporary SQLite file; yields the base URL."""
-    port, url = free_port(), f"sqlite:///{tmp_path / 'scissorlift.db'}"
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    env.pop("SCISSORLIFT_API_TOKEN", None)
-    serve = subprocess.Popen(
-        [sys.executable, "-m", "cli.service", "serve", "--port", str(port), "--workers", "2",
-         "--db", url],
-        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
-    base = f"http://127.0.0.1:{port}"
-    try:
-        assert serve.stdout is not None
-        assert f"{base}/" in serve.stdout.readline()
-        with httpx.Client(base_url=base, timeout=30) as client:
-            for _ in range(100):
-                try:
-                    if client.get("/api/health").json()["live_workers"] == 2:
-                        break
-                except httpx.TransportError:
-                    pass
-                time.sleep(0.2)
+    with serving(tmp_path) as base:
         yield base
-    finally:
-        serve.terminate()
-        serve.wait(60)
 
 
 def run_sweep(base: str, body: dict, timeout_s: float) -> tuple[int, list[dict]]:
