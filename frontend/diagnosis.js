@@ -1,6 +1,8 @@
 // Diagnosis page: upload a dataset to POST /api/diagnoses, poll GET /api/diagnoses/{id}, and
 // draw the report's figures (Plotly figure JSON built on the server) with the local plotly.js.
-"use strict";
+import { renderNav } from "./common.js";
+
+renderNav("/diagnosis.html");
 
 const statusEl = document.getElementById("status");
 

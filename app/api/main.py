@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import threading
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from app.api import errors
+from app.api import dashboard, errors
 from app.api.loop_routes import router as loop_router
 from app.api.routes import router
 from app.api.security import BodySizeLimit
@@ -36,6 +37,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> Any:
+        threading.Thread(target=dashboard.warm_up, name="figure-warm-up", daemon=True).start()
         yield
         engine.dispose()
 
@@ -50,6 +52,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessions = make_sessionmaker(engine)
     errors.install(app)
     app.include_router(router)
+    app.include_router(dashboard.router)
+    app.include_router(dashboard.assets)
     app.include_router(loop_router)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     frontend = settings.frontend_dir

@@ -78,3 +78,14 @@ def test_modal_summaries_are_checked_but_not_diagnosed(client: TestClient):
 
 def test_unknown_diagnosis_is_404(client: TestClient):
     assert client.get("/api/diagnoses/999").status_code == 404
+
+
+def test_the_diagnosis_page_is_served_with_the_local_plotly(store: Store, tmp_path: Path):
+    frontend = Path(__file__).resolve().parents[2] / "frontend"
+    settings = Settings(database_url=store.url, frontend_dir=frontend)
+    with TestClient(create_app(settings)) as c:
+        page = c.get("/diagnosis.html")
+        assert page.status_code == 200
+        assert '<script src="/vendor/plotly.min.js"' in page.text and "cdn" not in page.text.lower()
+        script = c.get("/diagnosis.js").text
+        assert "/api/diagnoses" in script and "Plotly.newPlot" in script

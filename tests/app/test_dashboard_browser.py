@@ -1,0 +1,386 @@
+"""The dashboard in headless Chromium against `serve` on a temporary SQLite file with 2 workers.
+
+Submits a real threshold sweep through the form, watches it finish, checks the plotted points
+against the API, uploads a batch, overlays two sweeps, opens run pages, and saves a screenshot of
+each page under the test's tmp dir and test-artifacts/ (git-ignored).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import statistics
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+
+from tests.app.serving import serving
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = Path("/usr/bin/chromium")
+ARTIFACTS = ROOT / "test-artifacts"
+LOAD_BUDGET_MS = 1000.0
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not CHROMIUM.exists(), reason=f"no Chromium at {CHROMIUM} (./run setup)"),
+]
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """`scissorlift serve` with its 2 local workers on a fresh SQLite file; yields the base URL."""
+    with serving(tmp_path_factory.mktemp("dashboard")) as base:
+        yield base
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        launched = p.chromium.launch(executable_path=str(CHROMIUM), headless=True)
+        yield p, launched
+        launched.close()
+
+
+class Console:
+    """Every console error and uncaught exception of the pages it watches."""
+
+    def __init__(self) -> None:
+        self.errors: list[str] = []
+
+    def watch(self, page: Any) -> Any:
+        page.on(
+            "console", lambda m: m.type == "error" and self.errors.append(f"{page.url}: {m.text}")
+        )
+        page.on("pageerror", lambda e: self.errors.append(f"{page.url}: {e}"))
+        return page
+
+
+def screenshot(page: Any, tmp_path: Path, name: str) -> Path:
+    """Full-page PNG in the test's tmp dir, copied to test-artifacts/ (git-ignored)."""
+    path = tmp_path / name
+    page.screenshot(path=str(path), full_page=True)
+    ARTIFACTS.mkdir(exist_ok=True)
+    shutil.copy(path, ARTIFACTS / name)
+    return path
+
+
+def plotted(page: Any, role: str = "sweep") -> list[dict[str, Any]]:
+    """The traces plotly.js holds in the page's #plot, with their meta."""
+    return page.evaluate(
+        """role => document.getElementById('plot').data
+             .filter(t => t.meta && t.meta.role === role)
+             .map(t => ({x: Array.from(t.x), y: Array.from(t.y), meta: t.meta, name: t.name}))""",
+        role,
+    )
+
+
+def submit_through_the_form(page: Any, fill: dict[str, str]) -> int:
+    """Fill the new-sweep form (by element id), submit it, return the new sweep's id."""
+    page.select_option("#kind", fill.pop("kind"))
+    if "scenario" in fill:
+        page.select_option("#scenario", fill.pop("scenario"))
+    if "test" in fill:
+        page.select_option("#test", fill.pop("test"))
+    if fill.pop("mode", "list") == "range":
+        page.check('input[name="ratio-mode"][value="range"]')
+    for element, value in fill.items():
+        if element.startswith("#opt-resolution"):
+            page.select_option(element, value)
+        else:
+            page.fill(element, value)
+    page.click("button[type=submit].primary")
+    status = page.locator("#form-status")
+    status.filter(has_text="Sweep").wait_for(timeout=10_000)
+    return int(status.inner_text().split()[1])
+
+
+def watch_until_done(page: Any, sweep_id: int, timeout_s: float) -> list[str]:
+    """Progress texts seen in the list (no reload) until the sweep is done."""
+    row = page.locator(f'tr[data-sweep-id="{sweep_id}"]')
+    seen: list[str] = []
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        text = row.locator(".progress-text").inner_text()
+        if not seen or seen[-1] != text:
+            seen.append(text)
+        status = row.get_attribute("data-status")
+        if status in ("done", "failed", "cancelled"):
+            assert status == "done", seen
+            return seen
+        time.sleep(0.2)
+    raise AssertionError(f"sweep {sweep_id} not done in {timeout_s} s: {seen}")
+
+
+BAD_SWEEPS = [
+    {"scenario": "tilt", "stiffness_ratios": [0.5, 25], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": ["stiff"], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1.0] * 61, "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1e-5, 0.0001, 1e30, 0.03], "options": {}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"platform_height_m": 9}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"time_step_s": 0.1}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"speed_m_per_s": -1.5}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"resolution": "ultra", "loads": 3}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"gravity": 1}},
+    {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"drop_height_m": 2.0}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"duration_s": 2.0}},
+    {"scenario": "curb", "stiffness_ratios": [1], "options": {"speed_m_per_s": 1.0}},
+    {"scenario": "flip", "stiffness_ratios": [1], "options": {}},
+    {"kind": "response", "stiffness_ratios": [1], "options": {}},
+    {"kind": "response", "test": "curb", "scenario": "tilt", "stiffness_ratios": [1]},
+    {"kind": "response", "test": "kerb", "stiffness_ratios": [1], "options": {"duration_s": 99}},
+]
+BAD_BATCHES = [
+    {"sweeps": []},
+    {"sweeps": [BAD_SWEEPS[0], {"scenario": "tilt", "stiffness_ratios": [1]}, BAD_SWEEPS[5]]},
+]
+
+
+@pytest.mark.timeout(120)
+def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
+    served: str, browser: Any, tmp_path: Path
+):
+    _p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    with httpx.Client(base_url=served, timeout=30) as api:
+        before = len(api.get("/api/sweeps").json())
+        for path, bodies, check in [
+            ("/api/sweeps", BAD_SWEEPS, "validateSweep"),
+            ("/api/batches", BAD_BATCHES, "validateBatch"),
+        ]:
+            for body in bodies:
+                answer = api.post(path, json=body)
+                assert answer.status_code == 422, body
+                expected = sorted(e["msg"] for e in answer.json()["detail"])
+                shown = page.evaluate(f"b => window.scissorlift.{check}(b).map(e => e.msg)", body)
+                assert sorted(shown) == expected, body
+        good = {"kind": "response", "test": "curb", "stiffness_ratios": [0.5, 2],
+                "options": {"duration_s": 2, "speed_m_per_s": 0.29}}  # fmt: skip
+        assert page.evaluate("b => window.scissorlift.validateSweep(b)", good) == []
+
+        # The form offers an option only where a simulation reads it.
+        common = ["time_step_s", "resolution", "platform_height_m", "loads"]
+        shown = [
+            ("threshold", "#scenario", "tilt", common),
+            ("threshold", "#scenario", "pothole", [*common, "speed_m_per_s"]),
+            ("threshold", "#scenario", "fall-arrest", [*common, "drop_height_m", "force_csv"]),
+            ("response", "#test", "curb", ["time_step_s", "speed_m_per_s", "duration_s"]),
+        ]
+        for kind, select, target, names in shown:
+            page.select_option("#kind", kind)
+            page.select_option(select, target)
+            visible = page.eval_on_selector_all(
+                "[data-option]", "nodes => nodes.filter(n => !n.hidden).map(n => n.dataset.option)"
+            )
+            assert sorted(visible) == sorted(names), target
+        page.select_option("#kind", "threshold")
+        page.select_option("#scenario", "fall-arrest")
+        force = tmp_path / "lanyard.csv"
+        force.write_text("time_s,force_N\n0,0\n0.1,6000\n0.3,0\n")
+        page.set_input_files("#opt-force_csv", str(force))  # checked by POST /api/force-histories
+        page.locator("#force-help", has_text="samples").wait_for()
+        assert page.inner_text("#force-help") == "3 samples over 0.300 s, peak 6000 N"
+        page.select_option("#scenario", "tilt")
+
+        # Keyboard only: Tab from the top reaches the skip link first, then the form's fields.
+        page.keyboard.press("Tab")
+        assert page.evaluate("document.activeElement.textContent") == "Skip to content"
+        for _ in range(40):
+            page.keyboard.press("Tab")
+            if page.evaluate("document.activeElement.id") == "ratios":
+                break
+        else:
+            raise AssertionError("the stiffness-ratio field is not reachable with Tab")
+        page.keyboard.press("Control+A")
+        page.keyboard.type("0.5, 25")
+        page.keyboard.press("Enter")  # submits the form
+        errors = page.locator("#form-errors li")
+        errors.first.wait_for()
+        assert errors.all_inner_texts() == [
+            "stiffness_ratios[1]=25 is outside the allowed range 0.05..20"
+        ]
+        assert page.evaluate("document.activeElement.id") == "ratios"  # focus goes to the field
+        assert page.get_attribute("#ratios", "aria-invalid") == "true"
+        assert len(api.get("/api/sweeps").json()) == before  # nothing was sent
+    screenshot(page, tmp_path, "dashboard-form-error.png")
+    assert console.errors == []
+
+
+@pytest.mark.timeout(300)
+def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
+    served: str, browser: Any, tmp_path: Path
+):
+    p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    # A real tilt-table threshold sweep (thesis Fig. 14): six log-spaced ratios 0.2..10, coarse
+    # search (~2.5 s of CPU a point).
+    sweep_id = submit_through_the_form(
+        page,
+        {"kind": "threshold", "scenario": "tilt", "mode": "range", "#ratio-from": "0.2",
+         "#ratio-to": "10", "#ratio-count": "6", "#opt-resolution": "coarse"},
+    )  # fmt: skip
+    live = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+    live.goto(f"{served}/sweep.html?ids={sweep_id}")  # opened while the workers run
+    seen = watch_until_done(page, sweep_id, timeout_s=240)
+    assert seen[-1] == "6/6 done" and len(seen) >= 2, seen  # progress moved live
+    live.locator("#summary", has_text="6/6 done").wait_for(timeout=10_000)  # redrawn, no reload
+    live.wait_for_function(
+        "document.getElementById('plot').data"
+        ".filter(t => t.meta.role === 'sweep')[0].x.length === 6"
+    )
+    live.close()
+    screenshot(page, tmp_path, "dashboard-list.png")
+
+    with httpx.Client(base_url=served, timeout=30) as api:
+        results = api.get(f"/api/sweeps/{sweep_id}/results").json()
+    assert [r["stiffness_ratio"] for r in results] == [0.2, 0.437, 0.956, 2.09, 4.57, 10]
+    assert all(r["success"] and r["unit"] == "deg" for r in results), results
+
+    page.click(f'a[href="/sweep.html?ids={sweep_id}"]')
+    page.wait_for_selector("#plot[data-state=drawn]")
+    (points,) = plotted(page)
+    assert points["x"] == [r["stiffness_ratio"] for r in results]
+    assert points["y"] == [r["threshold"] for r in results]  # one point per ratio, as stored
+    (thesis,) = plotted(page, "thesis")
+    assert dict(zip(thesis["x"], thesis["y"], strict=True)) == {0.2: 6.55, 1: 7.21, 10: 7.39}
+    (iso,) = plotted(page, "iso16368")
+    assert iso["y"] == [results[0]["iso16368_rigid"]] * 2
+    layout = page.evaluate("document.getElementById('plot').layout")
+    assert layout["xaxis"]["type"] == "log"
+    assert "stiffness ratio" in layout["xaxis"]["title"]["text"].lower()
+    assert layout["yaxis"]["title"]["text"] == "Tilt-table rollover angle (deg)"
+    assert page.locator(f'table[data-sweep-id="{sweep_id}"] tbody tr').count() == 6
+    # Hovering a point shows what produced it.
+    point = page.locator("#plot .scatterlayer .trace").first.locator(".point").nth(2)
+    box = point.bounding_box()
+    assert box is not None
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.wait_for_selector(".hoverlayer .hovertext")
+    hover = page.evaluate("document.querySelector('.hoverlayer').textContent")
+    produced = results[2]
+    assert f"result {produced['result_id']}" in hover and "SR 0.956" in hover
+    assert produced["provenance"]["code_version"] in hover and "deg" in hover
+    screenshot(page, tmp_path, "dashboard-sweep-hover.png")
+    page.mouse.move(5, 5)
+    screenshot(page, tmp_path, "dashboard-sweep.png")
+    with page.expect_download() as download:
+        page.click(f'#downloads a[download="sweep-{sweep_id}.csv"]')
+    csv_rows = Path(download.value.path()).read_text().splitlines()
+    assert csv_rows[0].startswith("stiffness_ratio,") and len(csv_rows) == 7
+
+    timings = load_times(p, f"{served}/sweep.html?ids={sweep_id}", tmp_path)
+    (ARTIFACTS / "dashboard-load.json").write_text(json.dumps(timings, indent=2))
+    print(f"six-ratio sweep page, navigation to drawn: {timings}")
+    assert timings["returning_visit_ms"] < LOAD_BUDGET_MS, timings
+
+    page.set_viewport_size({"width": 390, "height": 844})  # a phone
+    page.reload()
+    page.wait_for_selector("#plot[data-state=drawn]")
+    assert page.evaluate("document.documentElement.scrollWidth") <= 390
+    screenshot(page, tmp_path, "dashboard-sweep-narrow.png")
+    page.set_viewport_size({"width": 1280, "height": 800})
+
+    # A batch file: a bad one is refused in the page; a good one queues a tilt sweep whose points
+    # are reused at once, short curb response runs and a fall arrest (both keep time series).
+    page.goto(f"{served}/")
+    page.wait_for_selector("body[data-ready]")
+    bad, good = tmp_path / "bad-batch.json", tmp_path / "batch.json"
+    bad.write_text(json.dumps({"sweeps": [{"kind": "response", "test": "curb",
+                                           "stiffness_ratios": [0.01]}]}))  # fmt: skip
+    page.set_input_files("#batch-file", str(bad))
+    page.click("#batch-form button[type=submit]")
+    page.locator("#batch-errors li").first.wait_for()
+    assert page.locator("#batch-errors li").all_inner_texts() == [
+        "sweeps[0].stiffness_ratios[0]=0.01 is outside the allowed range 0.05..20"
+    ]
+    batch = [
+        {"scenario": "tilt", "stiffness_ratios": [0.2, 10], "options": {"resolution": "coarse"}},
+        {"kind": "response", "test": "curb", "stiffness_ratios": [1, 4],
+         "options": {"duration_s": 3}},
+        {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"resolution": "coarse"}},
+    ]  # fmt: skip
+    good.write_text(json.dumps({"sweeps": batch}))
+    page.set_input_files("#batch-file", str(good))
+    page.click("#batch-form button[type=submit]")
+    page.locator("#batch-status", has_text="Batch").wait_for()
+    text = page.locator("#batch-status").inner_text()
+    tilt_again, curb, fall = (int(word) for word in re.findall(r"(\d+) \(", text))
+    assert f"{tilt_again} (done)" in text  # every point reused
+    for batch_sweep in (curb, fall):
+        watch_until_done(page, batch_sweep, timeout_s=120)
+
+    # Overlay the two tilt sweeps from the list: tick both, press the button.
+    for overlaid in (sweep_id, tilt_again):
+        page.check(f'tr[data-sweep-id="{overlaid}"] input[type=checkbox]')
+    page.click("#compare")
+    page.wait_for_selector("#plot[data-state=drawn]")
+    first, second = plotted(page)
+    assert [first["meta"]["sweep_id"], second["meta"]["sweep_id"]] == [sweep_id, tilt_again]
+    assert second["x"] == [0.2, 10] and second["y"] == [first["y"][0], first["y"][-1]]
+    screenshot(page, tmp_path, "dashboard-overlay.png")
+
+    # A run page: the curb run's three accelerations with frequency and log decrement marked.
+    with httpx.Client(base_url=served, timeout=30) as api:
+        runs = api.get(f"/api/sweeps/{curb}/results").json()
+        (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
+    marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)
+    page.goto(f"{served}/sweep.html?ids={curb}")
+    page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={curb}"]')
+    page.wait_for_selector("#plot[data-state=drawn]")
+    signals = plotted(page, "signal")
+    assert [t["meta"]["column"] for t in signals] == [
+        "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2",
+    ]  # fmt: skip
+    assert all(len(t["y"]) == len(signals[0]["x"]) > 500 for t in signals)  # 3 s at 200 Hz
+    assert plotted(page, "envelope"), "the log decrement is not marked"
+    assert f"pitch {marked['metrics']['pitch_frequency_hz']:.2f} Hz" in page.inner_text("#plot")
+    screenshot(page, tmp_path, "dashboard-run.png")
+
+    # The fall arrest's run page adds the input force under the accelerations (thesis Fig. 12).
+    assert fall_run["success"] and fall_run["has_timeseries"], fall_run
+    page.goto(f"{served}/run.html?result={fall_run['result_id']}&sweep={fall}")
+    page.wait_for_selector("#plot[data-state=drawn]")
+    columns = [t["meta"]["column"] for t in plotted(page, "signal")]
+    assert columns == ["accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2", "input_force_N"]
+    screenshot(page, tmp_path, "dashboard-run-fall-arrest.png")
+    assert console.errors == []
+
+
+def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
+    """Navigation start to the figure drawn: the first visit, and the median of returning visits
+    (the browser has plotly.js compiled in its code cache, as a user's does after two visits)."""
+    profile = tmp_path / "chromium-profile"
+    context = p.chromium.launch_persistent_context(
+        str(profile), executable_path=str(CHROMIUM), headless=True,
+        viewport={"width": 1280, "height": 800},
+    )  # fmt: skip
+    drawn = []
+    try:
+        for _ in range(5):
+            page = context.new_page()
+            page.goto(url)
+            page.wait_for_selector("#plot[data-state=drawn]")
+            drawn.append(page.evaluate("window.scissorlift.timings.first_drawn_ms"))
+            page.close()
+    finally:
+        context.close()
+    # Chromium keeps compiled code from the third load of a script on (the second produces it).
+    return {
+        "first_visit_ms": round(drawn[0]),
+        "returning_visit_ms": round(statistics.median(drawn[2:])),
+    }
