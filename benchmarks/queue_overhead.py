@@ -131,7 +131,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--kind", choices=["threshold", "response", "cpu"], default="threshold")
     parser.add_argument("--jobs", type=int, default=300, help="jobs for the overhead run")
-    parser.add_argument("--sweep-points", type=int, default=8, help="points in the speed-up sweep")
+    parser.add_argument("--sweep-points", type=int, default=16, help="points in the speed-up sweep")
     parser.add_argument("--job-s", type=float, default=1.0, help="CPU seconds per cpu job")
     parser.add_argument("--postgres", default="postgresql://postgres@127.0.0.1:5432/postgres")
     args = parser.parse_args()
