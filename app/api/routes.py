@@ -104,6 +104,8 @@ def result_rows(session: Session, sweep_id: int) -> list[ResultOut]:
             reused=job.reused,
             has_timeseries=has_series,
             metrics=result.payload.get("metrics"),
+            criterion=result.payload.get("criterion"),
+            details=result.payload.get("details"),
             provenance=result.payload.get("provenance"),
         )
         for job, result, has_series in sweeps.sweep_points(session, sweep_id)

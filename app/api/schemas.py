@@ -180,6 +180,10 @@ class ResultOut(BaseModel):
     reused: bool
     has_timeseries: bool
     metrics: dict[str, Any] | None
+    criterion: str | None = Field(None, description="the scenario's tip-over criterion")
+    details: dict[str, Any] | None = Field(
+        None, description="search bracket, evaluations, simulated seconds (threshold kinds)"
+    )
     provenance: dict[str, Any] | None
 
 

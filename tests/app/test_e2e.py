@@ -64,6 +64,8 @@ def test_serve_runs_real_threshold_simulations(served: str):
         assert r["success"] and r["threshold"] is not None and r["threshold"] > 0
         assert r["unit"] and r["simulations"] >= 1 and r["provenance"]
         assert r["iso16368_rigid"] is not None
+        assert "lift-off" in r["criterion"] and r["details"]["simulated_s"] > 0
+    assert results[0]["threshold"] < results[1]["threshold"]  # softer tips at a smaller angle
     assert len(cli_results(served, sweep_id)) == 3
 
 
