@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -119,7 +120,8 @@ def thesis_points(scenario: str, unit: str) -> tuple[list[float], list[float]]:
 
 
 def provenance_cells(row: dict[str, Any]) -> list[Any]:
-    """What produced a point, for its hover: result, cost, code, parameters, step, engine."""
+    """What produced a point, for its hover: result, cost, code, parameters, step, engine, and
+    the scenario's tip-over criterion (wrapped)."""
     prov = row.get("provenance") or {}
     return [
         row.get("result_id"),
@@ -130,6 +132,7 @@ def provenance_cells(row: dict[str, Any]) -> list[Any]:
         prov.get("time_step_s", "–"),
         prov.get("engine", "unknown"),
         "reused" if row.get("reused") else "computed",
+        "<br>".join(textwrap.wrap(str(row.get("criterion") or "–"), 60)),
     ]
 
 
@@ -138,7 +141,8 @@ def hover(quantity: str, unit: str, sweep_name: str) -> str:
         "SR %{x:.3~g}<br>" + f"{quantity} %{{y:.4~g}} {unit}<br>"
         "result %{customdata[0]} (%{customdata[7]}): %{customdata[1]} simulation(s), "
         "%{customdata[2]} s<br>code %{customdata[3]}<br>params %{customdata[4]}, "
-        "dt %{customdata[5]} s<br>%{customdata[6]}" + f"<extra>{sweep_name}</extra>"
+        "dt %{customdata[5]} s<br>%{customdata[6]}<br>criterion: %{customdata[8]}"
+        + f"<extra>{sweep_name}</extra>"
     )
 
 

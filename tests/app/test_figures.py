@@ -64,6 +64,15 @@ def test_threshold_figure_draws_each_point_on_a_log_axis_with_unit_and_provenanc
     assert first[0] == 20 and first[3] == PROVENANCE["code_version"]
     assert first[4] == PROVENANCE["params_hash"][:12] and first[6] == PROVENANCE["engine"]
     assert "%{customdata[3]}" in points.hovertemplate and "deg" in points.hovertemplate
+    assert first[8] == "–" and "criterion: %{customdata[8]}" in points.hovertemplate
+
+
+def test_hover_names_the_tip_over_criterion_wrapped():
+    criterion = "high-side (+Y) wheels' summed normal force reaches zero (wheel lift-off)"
+    sweep = figures.SweepData(1, "threshold", "tilt", {}, [row(1.0, 7.3, criterion=criterion)])
+    (points,) = traces(figures.sweeps_figure([sweep]), "sweep")
+    cell = points.customdata[0][8]
+    assert cell.replace("<br>", " ") == criterion and "<br>" in cell
 
 
 def test_thesis_values_are_markers_and_the_iso_value_a_line_across():
