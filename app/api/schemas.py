@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import math
 from datetime import UTC, datetime
 from typing import Annotated, Any, Literal
 
@@ -17,6 +15,7 @@ from pydantic import (
 )
 
 from sim import limits
+from sim.force_history import parse_force_csv
 
 Scenario = Literal["tilt", "lateral", "curb", "pothole", "fall-arrest"]
 ResponseTest = Literal["curb", "pothole"]
@@ -221,31 +220,3 @@ class HealthOut(BaseModel):
     schema_current: bool
     live_workers: int
     code_version: str
-
-
-def parse_force_csv(text: str) -> list[tuple[float, float]]:
-    """Rows (time_s, force_N) of a force history; rejects bad rows and non-increasing time."""
-    try:
-        table = list(csv.reader(text.splitlines()))
-    except csv.Error as exc:
-        raise ValueError(f"not CSV: {exc}") from exc
-    rows: list[tuple[float, float]] = []
-    for number, row in enumerate(table, start=1):
-        if not row or (number == 1 and not _is_number(row[0])):
-            continue  # blank line or header
-        if len(row) != 2 or not (_is_number(row[0]) and _is_number(row[1])):
-            raise ValueError(f"row {number}: expected two numbers time_s,force_N")
-        time_s, force_n = float(row[0]), float(row[1])
-        if rows and time_s <= rows[-1][0]:
-            raise ValueError(f"row {number}: time_s must increase")
-        rows.append((time_s, force_n))
-    if len(rows) < 2:
-        raise ValueError("needs at least two rows time_s,force_N")
-    return rows
-
-
-def _is_number(text: str) -> bool:
-    try:
-        return math.isfinite(float(text))
-    except ValueError:
-        return False

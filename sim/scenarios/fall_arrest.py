@@ -18,6 +18,7 @@ import numpy as np
 
 from sim import analysis, iso16368
 from sim.assembly import settled_lift
+from sim.force_history import parse_force_csv
 from sim.model import ExternalLoad, Record
 from sim.scenarios import lanyard
 from sim.scenarios.common import (
@@ -41,7 +42,7 @@ def force_point(params: object) -> tuple[float, float, float]:
 def history(options: Options) -> tuple[np.ndarray, str]:
     text = options.extra.get("force_csv")
     if text:
-        return lanyard.parse_force_csv(str(text)), "user CSV"
+        return parse_force_csv(str(text)), "user CSV"
     drop = float(options.extra.get("drop_height_m", 1.83))
     return lanyard.shipped_history(drop), f"rebuilt {drop} m drop (sim.scenarios.lanyard)"
 

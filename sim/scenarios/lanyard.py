@@ -19,7 +19,6 @@ anchor (it moves millimetres while the manikin moves metres).
 
 from __future__ import annotations
 
-import csv
 import io
 import math
 from functools import lru_cache
@@ -29,6 +28,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
+from sim.force_history import parse_force_csv
 from sim.limits import DROP_HEIGHT_M, InputError
 
 MANIKIN_MASS_KG = 77.0
@@ -38,8 +38,6 @@ DAMPING_RATIO = 0.35
 SAMPLE_RATE_HZ = 1000.0
 DURATION_S = 4.0
 GRAVITY = 9.81
-MAX_ROWS = 200_000
-MAX_FORCE_N = 1.0e5
 
 
 def _simulate(stiffness: float, drop_m: float, duration_s: float = DURATION_S) -> np.ndarray:
@@ -103,35 +101,3 @@ def write_csv(rows: np.ndarray, drop_m: float) -> str:
     for t, f in rows:
         out.write(f"{t:.4f},{f:.2f}\n")
     return out.getvalue()
-
-
-def parse_force_csv(text: str) -> np.ndarray:
-    """A user's force history: CSV with two columns time_s, force_N (header and '#' comments
-    allowed); time strictly increasing; forces finite, 0..1e5 N (a lanyard only pulls)."""
-    rows: list[tuple[float, float]] = []
-    reader = csv.reader(line for line in text.splitlines() if not line.lstrip().startswith("#"))
-    for number, row in enumerate(reader, start=1):
-        if not row:
-            continue
-        try:
-            t, f = float(row[0]), float(row[1])
-        except (ValueError, IndexError):
-            if number == 1:
-                continue  # header
-            raise InputError(
-                f"force_csv row {number}", ",".join(row), "two numbers time_s,force_N"
-            ) from None
-        if len(row) != 2 or not (math.isfinite(t) and math.isfinite(f)):
-            raise InputError(f"force_csv row {number}", ",".join(row), "two finite numbers")
-        if rows and t <= rows[-1][0]:
-            raise InputError(f"force_csv row {number} time_s", t, f"greater than {rows[-1][0]}")
-        if not 0.0 <= f <= MAX_FORCE_N:
-            raise InputError(f"force_csv row {number} force_N", f, f"0..{MAX_FORCE_N:g} N")
-        rows.append((t, f))
-        if len(rows) > MAX_ROWS:
-            raise InputError("force_csv rows", len(rows), f"at most {MAX_ROWS}")
-    if len(rows) < 2:
-        raise InputError("force_csv", "fewer than two rows", "at least two rows time_s,force_N")
-    if rows[-1][0] - rows[0][0] > 60.0:
-        raise InputError("force_csv duration_s", rows[-1][0] - rows[0][0], "at most 60 s")
-    return np.array(rows)

@@ -44,7 +44,7 @@ def test_shipped_histories_are_rebuilt_by_the_documented_model(drop: float) -> N
     ("text", "field"),
     [
         ("time_s,force_N\n0,0\n0,10\n", "force_csv row 3 time_s"),
-        ("time_s,force_N\n0,0\n0.1,-5\n", "force_csv row 3 force_N"),
+        ("time_s,force_N\n0,0\n0.1,2e5\n", "force_csv row 3 force_N"),
         ("time_s,force_N\n0,0\n0.1,abc\n", "force_csv row 3"),
         ("time_s,force_N\n0,0\n", "force_csv"),
     ],
@@ -53,6 +53,12 @@ def test_bad_force_csv_names_the_row_and_field(text: str, field: str) -> None:
     with pytest.raises(InputError) as err:
         lanyard.parse_force_csv(text)
     assert err.value.field == field
+
+
+def test_a_load_cell_wired_either_way_round_gives_the_same_pull() -> None:
+    pulling = lanyard.parse_force_csv("time_s,force_N\n0,0\n0.1,5000\n0.2,0\n")
+    negative = lanyard.parse_force_csv("time_s,force_N\n0,0\n0.1,-5000\n0.2,0\n")
+    assert np.array_equal(pulling, negative) and pulling[1, 1] == 5000
 
 
 def test_unknown_drop_height_is_refused() -> None:
