@@ -331,3 +331,29 @@ def searched_threshold(
             evaluations=[{search.value_name: e.x, "margin_m": e.margin} for e in found.evaluations],
         )
     return out
+
+
+def rock(
+    model: LiftModel, axis: TippingAxis, x: float, weight_n: float, duration_s: float, back_s: float
+) -> Evaluation:
+    """Run until the CG passes over `axis` (tipped: margin = -KE / weight) or has clearly swung
+    back (`back_s` after its closest approach and half-way back): margin = least rise, m."""
+    every = max(1, int(round(0.005 / model.dt)))
+    start = axis.height_margin_m(model.centre_of_gravity())
+    least, t_least = start, model.t
+    t0 = model.t
+    for i in range(1, int(round(duration_s / model.dt)) + 1):
+        model.step()
+        if i % every:
+            continue
+        m = axis.height_margin_m(model.centre_of_gravity())
+        if not math.isfinite(m):
+            return Evaluation(x, float("nan"), False, {"diverged": True})
+        if m < 0.0:
+            ke = model.kinetic_energy()
+            return Evaluation(x, -ke / weight_n, True, {"tipped_after_s": model.t - t0})
+        if m < least:
+            least, t_least = m, model.t
+        if model.t - t_least > back_s and m > least + 0.5 * (start - least):
+            break  # swung back: the dangerous swing is over
+    return Evaluation(x, least, False, {"least_rise_m": least, "at_s": t_least - t0})

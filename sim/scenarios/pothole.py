@@ -24,10 +24,10 @@ from sim.scenarios.common import (
     Timer,
     axis_through,
     lift_mass_kg,
+    rock,
     scenario_provenance,
     searched_threshold,
 )
-from sim.scenarios.curb import rock
 from sim.search import Evaluation
 from sim.validation import ppd_points
 
