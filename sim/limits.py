@@ -37,6 +37,11 @@ class InputError(ValueError):
         self.allowed = allowed.describe() if isinstance(allowed, Range) else allowed
         super().__init__(f"{field}={value!r} is outside the allowed range {self.allowed}")
 
+    def __reduce__(self) -> tuple[type, tuple[str, object, str]]:
+        # rebuild from the three fields, so the error crosses a process pool intact (pickle's
+        # default would call __init__ with the message alone and break the pool)
+        return (type(self), (self.field, self.value, self.allowed))
+
 
 STIFFNESS_RATIO = Range(0.05, 20.0)
 PLATFORM_HEIGHT_M = Range(0.99, 5.8, "m")

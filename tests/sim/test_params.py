@@ -49,3 +49,19 @@ def test_unloaded_drops_only_the_two_loads():
     assert sum(x["mass_kg"] for x in LiftParams.default().parts.values()) == pytest.approx(
         1419.0, abs=0.1
     )
+
+
+def test_input_errors_survive_pickling_across_a_process_pool():
+    """reproduce --jobs runs thresholds in a process pool: an error raised there must arrive
+    with its field and range, not break the pool."""
+    import pickle
+
+    for err in (InputError("stiffness_ratio", 30.0, "0.05 to 20"), ParamError("x.y", 1, "z")):
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is type(err)
+        assert (back.field, back.value, back.allowed, str(back)) == (
+            err.field,
+            err.value,
+            err.allowed,
+            str(err),
+        )
