@@ -48,12 +48,16 @@ def impact_normal_force(
 def friction_coefficient(
     slip_speed: float, mu_static: float, mu_dynamic: float, v_stiction: float, v_transition: float
 ) -> float:
-    """ADAMS velocity-based Coulomb coefficient for a slip speed >= 0.
+    """ADAMS velocity-based Coulomb coefficient for a slip speed >= 0 (its magnitude).
 
-    Rises from 0 at rest to mu_static at v_stiction, then falls to mu_dynamic at v_transition.
+    The Adams Solver contact friction law ("Contact Friction Force Calculation"):
+    mu(v) = STEP(v, -vs, mu_s, vs, -mu_s) for |v| < vs, -STEP(|v|, vs, mu_s, vd, mu_d) sign(v)
+    for vs <= |v| <= vd, and -mu_d sign(v) beyond. The stiction branch is one cubic through zero
+    from -vs to +vs, so at small slip it acts as a viscous damper of slope 1.5 mu_s / vs (a STEP
+    from 0 at rest to mu_s at vs would have zero slope there and let small slips go unresisted).
     """
     if slip_speed < v_stiction:
-        return step_cubic(slip_speed, 0.0, 0.0, v_stiction, mu_static)
+        return step_cubic(slip_speed, -v_stiction, -mu_static, v_stiction, mu_static)
     return step_cubic(slip_speed, v_stiction, mu_static, v_transition, mu_dynamic)
 
 

@@ -52,6 +52,17 @@ def test_friction_coefficient_transitions():
     assert 0.03 < forces.friction_coefficient(0.5, *args) < 0.04
 
 
+def test_friction_stiction_branch_is_adams_step_through_zero():
+    """Adams Solver contact friction: mu(v) = STEP(v, -vs, mu_s, vs, -mu_s) inside +-vs, one
+    cubic through zero: half of mu_s at vs/2 (cubic s = 0.75), slope 1.5 mu_s / vs at rest."""
+    args = (0.04, 0.03, 0.1, 1.0)
+    assert forces.friction_coefficient(0.05, *args) == pytest.approx(0.04 * 0.6875)
+    slope = forces.friction_coefficient(1e-6, *args) / 1e-6
+    assert slope == pytest.approx(1.5 * 0.04 / 0.1, rel=1e-4)
+    # continuous at the stiction velocity
+    assert forces.friction_coefficient(0.1 - 1e-9, *args) == pytest.approx(0.04, abs=1e-8)
+
+
 def test_friction_force_opposes_slip_and_is_capped():
     fx, fy = forces.friction_force_2d(0.3, 0.4, 1000.0, 0.04, 0.03, 0.1, 1.0)
     speed = 0.5
