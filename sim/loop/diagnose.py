@@ -335,6 +335,31 @@ def screen(
     return sorted(out, key=lambda c: -c.score)
 
 
+def _fit_effect(
+    problem: ResponseProblem,
+    recal: tuple[float, ...],
+    effects: Effects,
+    name: str,
+    start: list[float],
+    max_nfev: int = 5,
+) -> fitting.FitResult:
+    """Full-model bounded fit of one effect's parameters on top of `effects`, `recal` held."""
+    plist = LIBRARY[name].parameters_for("accelerometer")
+    low = np.array([p.low for p in plist])
+    high = np.array([p.high for p in plist])
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        pred = problem.predict(recal, (*effects, (name, tuple(float(v) for v in x))))
+        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+
+    x0 = np.array(start, float)
+    # a start at the null value has no gradient for dead-zone-like laws: start at the probe
+    for i, p in enumerate(plist):
+        if p.size and abs(x0[i] - p.null) < 1e-3 * (p.high - p.low):
+            x0[i] = p.probe
+    return fitting.bounded_fit(fun, x0, low, high, problem.n_eff_ratio, max_nfev=max_nfev)
+
+
 def fit_candidate(
     problem: ResponseProblem,
     recal: tuple[float, ...],
@@ -346,19 +371,8 @@ def fit_candidate(
     """Full-model bounded fit of one candidate, then the three acceptance checks."""
     effect = LIBRARY[candidate.effect]
     plist = effect.parameters_for("accelerometer")
-    low = np.array([p.low for p in plist])
-    high = np.array([p.high for p in plist])
-
-    def fun(x: np.ndarray) -> np.ndarray:
-        pred = problem.predict(recal, (*effects, (effect.name, tuple(float(v) for v in x))))
-        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
-
-    x0 = np.array([candidate.parameters[p.name] for p in plist])
-    # a start at the null value has no gradient for dead-zone-like laws: start at the probe
-    for i, p in enumerate(plist):
-        if p.size and abs(x0[i] - p.null) < 1e-3 * (p.high - p.low):
-            x0[i] = p.probe
-    fit = fitting.bounded_fit(fun, x0, low, high, problem.n_eff_ratio, max_nfev=max_nfev)
+    start = [candidate.parameters[p.name] for p in plist]
+    fit = _fit_effect(problem, recal, effects, effect.name, start, max_nfev)
     values = tuple(float(v) for v in fit.values)
     after = problem.predict(recal, (*effects, (effect.name, values))).accel
     r0 = problem.residual(base_pred, problem.fit_mask)
@@ -396,13 +410,23 @@ def fit_candidate(
     return candidate, after
 
 
+@dataclass
+class JointFit:
+    factors: tuple[float, ...]
+    effects: Effects
+    parameters: list[dict[str, float]]
+    intervals: list[dict[str, list[float]]]
+    pred: np.ndarray
+    shift_s: float
+    ssr_fit: float
+
+
 def joint_fit(
     problem: ResponseProblem,
     factors: tuple[float, ...],
     effects: Effects,
-    selected: list[Candidate],
     max_nfev: int = 4,
-) -> tuple[tuple[float, ...], Effects, list[Candidate], np.ndarray]:
+) -> JointFit:
     """Refit the recalibration parameters and the selected effects' parameters together, so an
     effect that recalibration partly absorbed gets its full size, and its interval accounts for
     the correlation with the model's own parameters."""
@@ -428,16 +452,33 @@ def joint_fit(
         fun, x0, np.array(low), np.array(high), problem.n_eff_ratio, step=0.02, max_nfev=max_nfev
     )
     new_factors, new_effects = unpack(fit.values)
-    i = nrec
-    for cand, pl in zip(selected, plists, strict=True):
-        cand.parameters = {p.name: float(fit.values[i + j]) for j, p in enumerate(pl)}
-        cand.intervals = {
-            p.name: [float(fit.intervals[i + j][0]), float(fit.intervals[i + j][1])]
-            for j, p in enumerate(pl)
-        }
+    params, intervals, i = [], [], nrec
+    for pl in plists:
+        params.append({p.name: float(fit.values[i + j]) for j, p in enumerate(pl)})
+        intervals.append(
+            {
+                p.name: [float(fit.intervals[i + j][0]), float(fit.intervals[i + j][1])]
+                for j, p in enumerate(pl)
+            }
+        )
         i += len(pl)
-    problem.align(new_factors, new_effects)
-    return new_factors, new_effects, selected, problem.predict(new_factors, new_effects).accel
+    shift = problem.align(new_factors, new_effects)
+    pred = problem.predict(new_factors, new_effects).accel
+    r = problem.residual(pred, problem.fit_mask)
+    return JointFit(new_factors, new_effects, params, intervals, pred, shift, float(r @ r))
+
+
+def _nominal_start(problem: ResponseProblem, effects: Effects) -> tuple[tuple[float, ...], Effects]:
+    """The selected effects refitted one by one on the nominal model: the second start of the
+    final fit. Recalibration runs before any effect is known, so it can take an effect's
+    signature for a parameter error (a gap's softening for a lower stiffness) and the effect
+    then fits small from there; this start does not inherit that."""
+    nominal = (1.0,) * len(RECALIBRATION)
+    refit: Effects = ()
+    for name, values in effects:
+        fit = _fit_effect(problem, nominal, refit, name, list(values))
+        refit = (*refit, (name, tuple(float(v) for v in fit.values)))
+    return nominal, refit
 
 
 def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
@@ -492,11 +533,20 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     if selected:  # final fit: recalibration and the selected effects together (full model)
         saved = (factors, effects, [dict(c.parameters) for c in selected],
                  [dict(c.intervals) for c in selected], current, problem.shift_s)  # fmt: skip
-        factors, effects, selected, current = joint_fit(problem, factors, effects, selected)
-        if _heldout(problem, base, current)["improvement_ci95"][0] <= 0.0:
+        # two starts: the sequential fit, and the effects refitted on the nominal model; the
+        # lower SSE on the fitted blocks wins
+        fits = [joint_fit(problem, *start) for start in
+                ((factors, effects), _nominal_start(problem, effects))]  # fmt: skip
+        best_fit = min(fits, key=lambda f: f.ssr_fit)
+        if _heldout(problem, base, best_fit.pred)["improvement_ci95"][0] <= 0.0:
             # the joint refit lost the held-out improvement: keep the sequential fit
             factors, effects, params, intervals, current, problem.shift_s = saved
             for cand, p, iv in zip(selected, params, intervals, strict=True):
+                cand.parameters, cand.intervals = p, iv
+        else:
+            factors, effects, current = best_fit.factors, best_fit.effects, best_fit.pred
+            problem.shift_s = best_fit.shift_s
+            for cand, p, iv in zip(selected, best_fit.parameters, best_fit.intervals, strict=True):
                 cand.parameters, cand.intervals = p, iv
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs

@@ -40,8 +40,13 @@ def tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("loop")
 
 
-def test_interface_and_a_clearance_is_found_with_its_size(tmp: Path):
-    report, truth = diagnose_synthetic(tmp, "clearance", 7)
+@pytest.fixture(scope="module")
+def clearance_case(tmp: Path) -> tuple[dict, dict]:
+    return diagnose_synthetic(tmp, "clearance", 7)
+
+
+def test_interface_and_a_clearance_is_found(clearance_case: tuple[dict, dict]):
+    report, _truth = clearance_case
     assert set(report) == TOP_KEYS
     assert set(report["baseline"]) == {"error", "metrics"} == set(report["after"])
     assert set(report["heldout"]) == {"before", "after"}
@@ -54,12 +59,21 @@ def test_interface_and_a_clearance_is_found_with_its_size(tmp: Path):
     assert selected["effect"] == "clearance"
     assert report["heldout"]["after"]["improvement_ci95"][0] > 0.0
     lo, hi = selected["intervals"]["gap_rad"]
-    true_gap = truth["effects"][0]["parameters"]["gap_rad"]
     assert 0.0 < lo < hi
+
+
+def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict]):
+    """Recalibration runs first and took this gap's softening for a -10 % stiffness error; the
+    gap then fitted at 0.25-0.36 of its size until the final fit got a second start from the
+    nominal model (docs/loop.md, section 6)."""
+    report, truth = clearance_case
+    factors = report["after"]["metrics"]["recalibration_factors"]
+    assert factors["stiffness_ratio_factor"] == pytest.approx(1.0, abs=0.04)  # truth: 1.0075
+    true_gap = truth["effects"][0]["parameters"]["gap_rad"]
     # the size is right to within the model-form bias (hard gap and 0.5 ms in the generator,
     # rounded gap and 1 ms in the fit: about -20 to -35 %, docs/loop.md); the 95 % interval is
     # statistical only and does not cover that bias, so it is not asserted to contain the truth
-    assert 0.5 * true_gap < selected["parameters"]["gap_rad"] < 1.5 * true_gap
+    assert 0.5 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.5 * true_gap
 
 
 def test_no_effect_is_invented_in_clean_data(tmp: Path):
