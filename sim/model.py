@@ -285,7 +285,7 @@ class LiftModel:
         self.gravity: Vec = (0.0, 0.0, -params.gravity)
         self.record: Record | None = None
         self.external_loads: list[ExternalLoad] = []
-        self.ppd_points_local: list[Vec] = []  # pothole protection device contact points on base
+        self.ppd_points_local = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
         self.steps_taken = 0  # every step since construction, settling included (never restored)
         self.height_error_m = 0.0  # requested minus reached platform height after settling
@@ -303,6 +303,23 @@ class LiftModel:
         self._prepare_forces()
         self.last_wheel_forces = [0.0, 0.0, 0.0, 0.0]
         self.last_ext_force: Vec = (0.0, 0.0, 0.0)
+
+    @property
+    def ppd_points_local(self) -> Sequence[Vec]:
+        """Pothole protection device contact points, base-fixed (relative to the base CM)."""
+        return self._ppd_points
+
+    @ppd_points_local.setter
+    def ppd_points_local(self, points: Sequence[Vec]) -> None:
+        self._ppd_points = tuple(points)
+        # their extent in the base frame (max |x|, max |y|, min z, max z): _ppd bounds the lowest
+        # point's height with it and skips all of them when the device is clear of the road
+        self._ppd_extent = (
+            max((abs(x) for x, _, _ in points), default=0.0),
+            max((abs(y) for _, y, _ in points), default=0.0),
+            min((z for _, _, z in points), default=0.0),
+            max((z for _, _, z in points), default=0.0),
+        )
 
     # ------------------------------------------------------------------ construction
     def _pivots(self, theta: float) -> dict[str, tuple[float, float]]:
@@ -646,7 +663,7 @@ class LiftModel:
         self._rollers_on_base(base, outer1, acc_base, acc_o1)
         self._rollers_on_platform(plat, outer4, acc_pl, acc_o4)
         self._stowed_stop(base, plat, acc_base, acc_pl)
-        if self.ppd_points_local:
+        if self._ppd_points:
             self._ppd(base, acc_base)
         ext = (0.0, 0.0, 0.0)
         for load in self.external_loads:
@@ -716,8 +733,22 @@ class LiftModel:
                     self.stick_anchor[i] = None
 
     def _ppd(self, base: BodyState, acc: Accumulator) -> None:
+        """The pothole protection device: IMPACT contacts at its points (40 at 5 cm spacing).
+
+        Most of the time the whole device is clear of the road: a bound on its lowest point
+        skips every point, and a point above the road's highest point skips the contact test
+        (which cost ~3 us a point). The 1e-9 m margin dwarfs the rounding of both sides."""
+        R, c = base.R, base.c
+        top = self.road.max_height + 1e-9
+        ext_x, ext_y, z_lo, z_hi = self._ppd_extent
+        lowest = c[2] - abs(R[6]) * ext_x - abs(R[7]) * ext_y + min(R[8] * z_lo, R[8] * z_hi)
+        if lowest > top:
+            return
         law = self.ppd_law
-        for local in self.ppd_points_local:
+        for local in self._ppd_points:
+            x, y, z = local
+            if c[2] + (R[6] * x + R[7] * y + R[8] * z) > top:  # = point(local)[0][2]
+                continue
             pt, vp = base.point(local)
             pen, n, _ = self.road.point_contact(pt)
             if pen <= 0.0:

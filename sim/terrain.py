@@ -25,6 +25,11 @@ class Plane:
     def normal(self) -> Vec:
         return (0.0, -math.sin(self.slope_rad), math.cos(self.slope_rad))
 
+    @property
+    def max_height(self) -> float:
+        """No point of the road is higher than this (a tilted plane has no bound)."""
+        return 0.0 if self.slope_rad == 0.0 else math.inf
+
     def wheel_contact(self, c: Vec, axle: Vec, r: float) -> tuple[float, Vec, Vec]:
         n = self.normal
         ndota = n[0] * axle[0] + n[1] * axle[1] + n[2] * axle[2]
@@ -62,6 +67,10 @@ class Profile:
             for (x0, z0), (x1, z1) in self.segments
         ]
         self.y_range = y_range
+        # no point of the road is higher (outside y_range the road is flat at z = 0)
+        self.max_height = max(z for _, z in points)
+        if y_range is not None:
+            self.max_height = max(self.max_height, 0.0)
 
     def _applies(self, y: float) -> bool:
         return self.y_range is None or self.y_range[0] <= y <= self.y_range[1]
