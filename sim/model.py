@@ -155,7 +155,7 @@ class RawBullet:
         self.stepSimulation = bind("stepSimulation")
 
 
-@dataclass
+@dataclass(slots=True)
 class BodyState:
     """CM position, rotation matrix, linear and angular velocity of one body in world axes."""
 
@@ -167,10 +167,13 @@ class BodyState:
 
     def point(self, r_local: Vec) -> tuple[Vec, Vec]:
         """World position and velocity of a body-fixed point given relative to the CM."""
-        rx, ry, rz = mul(self.R, r_local)
-        w, v = self.w, self.v
+        m, (x, y, z) = self.R, r_local
+        rx = m[0] * x + m[1] * y + m[2] * z  # mul(self.R, r_local), written out (a call saved)
+        ry = m[3] * x + m[4] * y + m[5] * z
+        rz = m[6] * x + m[7] * y + m[8] * z
+        c, w, v = self.c, self.w, self.v
         return (
-            (self.c[0] + rx, self.c[1] + ry, self.c[2] + rz),
+            (c[0] + rx, c[1] + ry, c[2] + rz),
             (
                 v[0] + w[1] * rz - w[2] * ry,
                 v[1] + w[2] * rx - w[0] * rz,
@@ -195,6 +198,15 @@ class Accumulator:
         self.tx += ry * f[2] - rz * f[1]
         self.ty += rz * f[0] - rx * f[2]
         self.tz += rx * f[1] - ry * f[0]
+
+    def add_at(self, fx: float, fy: float, fz: float, rx: float, ry: float, rz: float) -> None:
+        """`add` of the force (fx, fy, fz) at r = at - cm, in scalars (the step loop's form)."""
+        self.fx += fx
+        self.fy += fy
+        self.fz += fz
+        self.tx += ry * fz - rz * fy
+        self.ty += rz * fx - rx * fz
+        self.tz += rx * fy - ry * fx
 
 
 @dataclass
@@ -703,31 +715,44 @@ class LiftModel:
         self.steps_taken += 1
 
     # ------------------------------------------------------------------ force elements
+    # These run every step and cost about as much as stepSimulation, so the hot ones are written
+    # out in scalars: the expressions of the 3-vector helpers (mul, mul_t, BodyState.point,
+    # Accumulator.add) in the same order, so the results are bit-identical, without their calls
+    # and tuples; and a contact computes velocities only once it touches. Rotation matrices are
+    # unpacked row-major, b01 = R[0][1] = R[1] (benchmarks/realtime_factor.py --profile).
     def _wheels(self, base: BodyState, acc: Accumulator) -> None:
         law, r = self.wheel_law, self.wheel_radius
-        axle = (base.R[1], base.R[4], base.R[7])  # base Y axis in world
-        road = self.road
+        k, e, cmax, depth, dtm = law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel
+        R, (cx, cy, cz), (vx, vy, vz), (wx, wy, wz) = base.R, base.c, base.v, base.w
+        axle = (R[1], R[4], R[7])  # base Y axis in world
+        wheel_contact = self.road.wheel_contact
+        stick = self.stick_k > 0.0
         wf = self.last_wheel_forces
-        for i, local in enumerate(self.wheel_local):
-            centre, _ = base.point(local)
-            pen, n, pt = road.wheel_contact(centre, axle, r)
+        for i, (x, y, z) in enumerate(self.wheel_local):
+            centre = (  # base.point(local)[0]
+                cx + (R[0] * x + R[1] * y + R[2] * z),
+                cy + (R[3] * x + R[4] * y + R[5] * z),
+                cz + (R[6] * x + R[7] * y + R[8] * z),
+            )
+            pen, n, pt = wheel_contact(centre, axle, r)
             if pen <= 0.0:
                 wf[i] = 0.0
                 continue
-            rel = (pt[0] - base.c[0], pt[1] - base.c[1], pt[2] - base.c[2])
-            vp = self._point_velocity(base, rel)
-            vn = vp[0] * n[0] + vp[1] * n[1] + vp[2] * n[2]
-            fn = forces.impact_normal_force(
-                pen, -vn, law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel
-            )
+            (nx, ny, nz), (px, py, pz) = n, pt
+            rx, ry, rz = px - cx, py - cy, pz - cz
+            ux = vx + wy * rz - wz * ry  # velocity of the contact point (_point_velocity)
+            uy = vy + wz * rx - wx * rz
+            uz = vz + wx * ry - wy * rx
+            vn = ux * nx + uy * ny + uz * nz
+            fn = forces.impact_normal_force(pen, -vn, k, e, cmax, depth, dtm)
             wf[i] = fn
-            vt = (vp[0] - vn * n[0], vp[1] - vn * n[1], vp[2] - vn * n[2])
-            if self.stick_k > 0.0:
+            vt = (ux - vn * nx, uy - vn * ny, uz - vn * nz)
+            if stick:
                 ft = self._stick_friction(i, pt, vt, n, fn, law.mu_static)
             else:
                 ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
-            acc.add((fn * n[0] + ft[0], fn * n[1] + ft[1], fn * n[2] + ft[2]), pt, base.c)
-        if self.stick_k > 0.0:
+            acc.add_at(fn * nx + ft[0], fn * ny + ft[1], fn * nz + ft[2], rx, ry, rz)
+        if stick:
             for i in range(4):
                 if wf[i] == 0.0:
                     self.stick_anchor[i] = None
@@ -804,107 +829,151 @@ class LiftModel:
     def _bushings(
         self, base: BodyState, inner1: BodyState, acc_b: Accumulator, acc_i: Accumulator
     ) -> None:
-        k, c, ce = self.bushing_k, self.bushing_c, self.bushing_c_implicit
-        Rb, Ri = base.R, inner1.R
+        kx, ky, kz, ka, kb, kc = self.bushing_k
+        ca, cb, cc = self.bushing_c[3:]
+        cex, cey, cez = self.bushing_c_implicit
+        b00, b01, b02, b10, b11, b12, b20, b21, b22 = base.R
+        i00, i01, i02, i10, i11, i12, i20, i21, i22 = inner1.R
+        (bcx, bcy, bcz), (bvx, bvy, bvz), (bwx, bwy, bwz) = base.c, base.v, base.w
+        (icx, icy, icz), (ivx, ivy, ivz), (iwx, iwy, iwz) = inner1.c, inner1.v, inner1.w
 
-        # relative rotation R_b^T R_i (reference: both at Table 1 orientation), small-angle vector
-        def col(m: tuple[float, ...], j: int) -> Vec:
-            return (m[j], m[3 + j], m[6 + j])
-
-        rel = [mul_t(Rb, col(Ri, j)) for j in range(3)]  # columns of R_b^T R_i
-        ax = 0.5 * (rel[1][2] - rel[2][1])
-        ay = 0.5 * (rel[2][0] - rel[0][2])
-        az = 0.5 * (rel[0][1] - rel[1][0])
-        wrel = mul_t(
-            Rb, (inner1.w[0] - base.w[0], inner1.w[1] - base.w[1], inner1.w[2] - base.w[2])
-        )
-        torque_local = (
-            -k[3] * ax - c[3] * wrel[0],
-            -k[4] * ay - c[4] * wrel[1],
-            -k[5] * az - c[5] * wrel[2],
-        )
-        for r_i, r_b in zip(self.bushing_inner1, self.bushing_base, strict=True):
-            pi, vi = inner1.point(r_i)
-            pb, vb = base.point(r_b)
-            d = mul_t(Rb, (pi[0] - pb[0], pi[1] - pb[1], pi[2] - pb[2]))
-            vr = mul_t(Rb, (vi[0] - vb[0], vi[1] - vb[1], vi[2] - vb[2]))
-            f_local = (
-                -k[0] * d[0] - ce[0] * vr[0],
-                -k[1] * d[1] - ce[1] * vr[1],
-                -k[2] * d[2] - ce[2] * vr[2],
-            )
-            f = mul(Rb, f_local)
-            acc_i.add(f, pi, inner1.c)
-            acc_b.add((-f[0], -f[1], -f[2]), pi, base.c)
-        t = mul(Rb, torque_local)
-        acc_i.tx += 2 * t[0]
-        acc_i.ty += 2 * t[1]
-        acc_i.tz += 2 * t[2]
-        acc_b.tx -= 2 * t[0]
-        acc_b.ty -= 2 * t[1]
-        acc_b.tz -= 2 * t[2]
+        # relative rotation M = R_b^T R_i (reference: both at Table 1 orientation), small-angle
+        # vector from its off-diagonal entries, M[i][j] = b0i i0j + b1i i1j + b2i i2j
+        ax = 0.5 * ((b02 * i01 + b12 * i11 + b22 * i21) - (b01 * i02 + b11 * i12 + b21 * i22))
+        ay = 0.5 * ((b00 * i02 + b10 * i12 + b20 * i22) - (b02 * i00 + b12 * i10 + b22 * i20))
+        az = 0.5 * ((b01 * i00 + b11 * i10 + b21 * i20) - (b00 * i01 + b10 * i11 + b20 * i21))
+        dwx, dwy, dwz = iwx - bwx, iwy - bwy, iwz - bwz
+        tlx = -ka * ax - ca * (b00 * dwx + b10 * dwy + b20 * dwz)  # wrel = R_b^T (w_i - w_b)
+        tly = -kb * ay - cb * (b01 * dwx + b11 * dwy + b21 * dwz)
+        tlz = -kc * az - cc * (b02 * dwx + b12 * dwy + b22 * dwz)
+        for (x, y, z), (u, v, w) in zip(self.bushing_inner1, self.bushing_base, strict=True):
+            rx = i00 * x + i01 * y + i02 * z  # pi, vi = inner1.point(r_i)
+            ry = i10 * x + i11 * y + i12 * z
+            rz = i20 * x + i21 * y + i22 * z
+            pix, piy, piz = icx + rx, icy + ry, icz + rz
+            vix = ivx + iwy * rz - iwz * ry
+            viy = ivy + iwz * rx - iwx * rz
+            viz = ivz + iwx * ry - iwy * rx
+            rx = b00 * u + b01 * v + b02 * w  # pb, vb = base.point(r_b)
+            ry = b10 * u + b11 * v + b12 * w
+            rz = b20 * u + b21 * v + b22 * w
+            dx, dy, dz = pix - (bcx + rx), piy - (bcy + ry), piz - (bcz + rz)
+            ux = vix - (bvx + bwy * rz - bwz * ry)
+            uy = viy - (bvy + bwz * rx - bwx * rz)
+            uz = viz - (bvz + bwx * ry - bwy * rx)
+            # f_local = -K d - C vr with d, vr = R_b^T (pi - pb), R_b^T (vi - vb)
+            flx = -kx * (b00 * dx + b10 * dy + b20 * dz) - cex * (b00 * ux + b10 * uy + b20 * uz)
+            fly = -ky * (b01 * dx + b11 * dy + b21 * dz) - cey * (b01 * ux + b11 * uy + b21 * uz)
+            flz = -kz * (b02 * dx + b12 * dy + b22 * dz) - cez * (b02 * ux + b12 * uy + b22 * uz)
+            fx = b00 * flx + b01 * fly + b02 * flz  # f = R_b f_local
+            fy = b10 * flx + b11 * fly + b12 * flz
+            fz = b20 * flx + b21 * fly + b22 * flz
+            acc_i.add_at(fx, fy, fz, pix - icx, piy - icy, piz - icz)
+            acc_b.add_at(-fx, -fy, -fz, pix - bcx, piy - bcy, piz - bcz)
+        tx = b00 * tlx + b01 * tly + b02 * tlz  # t = R_b torque_local
+        ty = b10 * tlx + b11 * tly + b12 * tlz
+        tz = b20 * tlx + b21 * tly + b22 * tlz
+        acc_i.tx += 2 * tx
+        acc_i.ty += 2 * ty
+        acc_i.tz += 2 * tz
+        acc_b.tx -= 2 * tx
+        acc_b.ty -= 2 * ty
+        acc_b.tz -= 2 * tz
 
     def _rollers_on_base(
         self, base: BodyState, outer1: BodyState, acc_b: Accumulator, acc_o: Accumulator
     ) -> None:
         law, rr = self.roller_base_law, self.roller_radius
-        for r_local in self.roller1_local:
-            pc, vc = outer1.point(r_local)
-            rel_b = (pc[0] - base.c[0], pc[1] - base.c[1], pc[2] - base.c[2])
-            q = mul_t(base.R, rel_b)
-            vb = self._point_velocity(base, rel_b)
-            vr = mul_t(base.R, (vc[0] - vb[0], vc[1] - vb[1], vc[2] - vb[2]))
-            pen_down = self.track_z_base - (q[2] - rr)
-            pen_up = (q[2] + rr) - self.holddown_z_base
+        b00, b01, b02, b10, b11, b12, b20, b21, b22 = base.R
+        (bcx, bcy, bcz), (bvx, bvy, bvz), (bwx, bwy, bwz) = base.c, base.v, base.w
+        o = outer1.R
+        (ocx, ocy, ocz), (ovx, ovy, ovz), (owx, owy, owz) = outer1.c, outer1.v, outer1.w
+        for x, y, z in self.roller1_local:
+            rx = o[0] * x + o[1] * y + o[2] * z  # pc = outer1.point(r_local)[0]
+            ry = o[3] * x + o[4] * y + o[5] * z
+            rz = o[6] * x + o[7] * y + o[8] * z
+            rcx, rcy, rcz = ocx + rx, ocy + ry, ocz + rz
+            qx, qy, qz = rcx - bcx, rcy - bcy, rcz - bcz  # rel_b
+            h = b02 * qx + b12 * qy + b22 * qz  # its height in the base frame, (R_b^T rel_b)[2]
+            pen_down = self.track_z_base - (h - rr)
+            pen_up = (h + rr) - self.holddown_z_base
+            if not (pen_down > 0.0 or pen_up > 0.0):
+                continue  # between the track and the hold-down
+            # vr = R_b^T (vc - vb): roller centre velocity relative to the base point under it
+            ux = (ovx + owy * rz - owz * ry) - (bvx + bwy * qz - bwz * qy)
+            uy = (ovy + owz * rx - owx * rz) - (bvy + bwz * qx - bwx * qz)
+            uz = (ovz + owx * ry - owy * rx) - (bvz + bwx * qy - bwy * qx)
+            vrx = b00 * ux + b10 * uy + b20 * uz
+            vry = b01 * ux + b11 * uy + b21 * uz
+            vrz = b02 * ux + b12 * uy + b22 * uz
             if pen_down > 0.0:
                 fn = forces.impact_normal_force(
-                    pen_down, -vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
-                )
-            elif pen_up > 0.0:
-                fn = -forces.impact_normal_force(
-                    pen_up, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
+                    pen_down, -vrz, law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
                 )
             else:
-                continue
+                fn = -forces.impact_normal_force(
+                    pen_up, vrz, law.k, law.exponent, law.cmax, law.depth, self.dtm_roller1
+                )
             ft = self._friction(
-                (vr[0], vr[1], 0.0), abs(fn), law.mu_static, law.mu_dynamic, self.roller_stop
+                (vrx, vry, 0.0), abs(fn), law.mu_static, law.mu_dynamic, self.roller_stop
             )
-            f = mul(base.R, (ft[0], ft[1], fn))
-            acc_o.add(f, pc, outer1.c)
-            acc_b.add((-f[0], -f[1], -f[2]), pc, base.c)
+            fx = b00 * ft[0] + b01 * ft[1] + b02 * fn  # f = R_b (ft_x, ft_y, fn)
+            fy = b10 * ft[0] + b11 * ft[1] + b12 * fn
+            fz = b20 * ft[0] + b21 * ft[1] + b22 * fn
+            acc_o.add_at(fx, fy, fz, rcx - ocx, rcy - ocy, rcz - ocz)
+            acc_b.add_at(-fx, -fy, -fz, qx, qy, qz)
 
     def _rollers_on_platform(
         self, plat: BodyState, outer4: BodyState, acc_p: Accumulator, acc_o: Accumulator
     ) -> None:
         law, rr = self.roller_platform_law, self.roller_radius
-        for r_local in self.roller4_local:
-            pc, vc = outer4.point(r_local)
-            rel_p = (pc[0] - plat.c[0], pc[1] - plat.c[1], pc[2] - plat.c[2])
-            q = mul_t(plat.R, rel_p)
-            pen = (q[2] + rr) - self.underside_z_platform
+        p00, p01, p02, p10, p11, p12, p20, p21, p22 = plat.R
+        (pcx, pcy, pcz), (pvx, pvy, pvz), (pwx, pwy, pwz) = plat.c, plat.v, plat.w
+        o = outer4.R
+        (ocx, ocy, ocz), (ovx, ovy, ovz), (owx, owy, owz) = outer4.c, outer4.v, outer4.w
+        for x, y, z in self.roller4_local:
+            rx = o[0] * x + o[1] * y + o[2] * z  # roller centre = outer4.point(r_local)[0]
+            ry = o[3] * x + o[4] * y + o[5] * z
+            rz = o[6] * x + o[7] * y + o[8] * z
+            rcx, rcy, rcz = ocx + rx, ocy + ry, ocz + rz
+            qx, qy, qz = rcx - pcx, rcy - pcy, rcz - pcz  # rel_p
+            pen = ((p02 * qx + p12 * qy + p22 * qz) + rr) - self.underside_z_platform
             if pen <= 0.0:
                 continue
-            vp = self._point_velocity(plat, rel_p)
-            vr = mul_t(plat.R, (vc[0] - vp[0], vc[1] - vp[1], vc[2] - vp[2]))
+            # vr = R_p^T (vc - vp): roller centre velocity relative to the platform point on it
+            ux = (ovx + owy * rz - owz * ry) - (pvx + pwy * qz - pwz * qy)
+            uy = (ovy + owz * rx - owx * rz) - (pvy + pwz * qx - pwx * qz)
+            uz = (ovz + owx * ry - owy * rx) - (pvz + pwx * qy - pwy * qx)
+            vrx = p00 * ux + p10 * uy + p20 * uz
+            vry = p01 * ux + p11 * uy + p21 * uz
+            vrz = p02 * ux + p12 * uy + p22 * uz
             fn = forces.impact_normal_force(
-                pen, vr[2], law.k, law.exponent, law.cmax, law.depth, self.dtm_roller4
+                pen, vrz, law.k, law.exponent, law.cmax, law.depth, self.dtm_roller4
             )
             ft = self._friction(
-                (vr[0], vr[1], 0.0), fn, law.mu_static, law.mu_dynamic, self.roller_stop
+                (vrx, vry, 0.0), fn, law.mu_static, law.mu_dynamic, self.roller_stop
             )
-            f = mul(plat.R, (ft[0], ft[1], -fn))  # pushes the roller down, the platform up
-            acc_o.add(f, pc, outer4.c)
-            acc_p.add((-f[0], -f[1], -f[2]), pc, plat.c)
+            # f = R_p (ft_x, ft_y, -fn): pushes the roller down, the platform up
+            fx = p00 * ft[0] + p01 * ft[1] + p02 * -fn
+            fy = p10 * ft[0] + p11 * ft[1] + p12 * -fn
+            fz = p20 * ft[0] + p21 * ft[1] + p22 * -fn
+            acc_o.add_at(fx, fy, fz, rcx - ocx, rcy - ocy, rcz - ocz)
+            acc_p.add_at(-fx, -fy, -fz, qx, qy, qz)
 
     def _stowed_stop(
         self, base: BodyState, plat: BodyState, acc_b: Accumulator, acc_p: Accumulator
     ) -> None:
-        pp, vp = plat.point(self.platform_pin_local)
-        rel_b = (pp[0] - base.c[0], pp[1] - base.c[1], pp[2] - base.c[2])
-        q = mul_t(base.R, rel_b)
-        pen = self.stop_z_base - q[2]
+        (x, y, z), R, c, bR, bc = self.platform_pin_local, plat.R, plat.c, base.R, base.c
+        # height of the platform pin in the base frame, (R_b^T (pp - c_b))[2], to see whether the
+        # stop touches (only when stowed); the rest in vectors
+        qx = (c[0] + (R[0] * x + R[1] * y + R[2] * z)) - bc[0]
+        qy = (c[1] + (R[3] * x + R[4] * y + R[5] * z)) - bc[1]
+        qz = (c[2] + (R[6] * x + R[7] * y + R[8] * z)) - bc[2]
+        pen = self.stop_z_base - (bR[2] * qx + bR[5] * qy + bR[8] * qz)
         if pen <= 0.0:
             return
+        pp, vp = plat.point(self.platform_pin_local)
+        rel_b = (pp[0] - base.c[0], pp[1] - base.c[1], pp[2] - base.c[2])
         vb = self._point_velocity(base, rel_b)
         vz = mul_t(base.R, (vp[0] - vb[0], vp[1] - vb[1], vp[2] - vb[2]))[2]
         fn = max(0.0, self.stop_k * pen - self.stop_c * vz)
