@@ -76,7 +76,7 @@ class Timers:
 def profile(model: LiftModel, steps: int) -> None:
     """us/step of each part of step(): every pybullet call and each force-element helper."""
     timers = Timers()
-    for name in [n for n in vars(model.raw) if not n.startswith("_")]:
+    for name in [n for n in vars(model.raw) if n != "client"]:
         setattr(model.raw, name, timers.wrap(getattr(model.raw, name), "pybullet " + name))
     for name in HELPERS:
         if hasattr(model, name):
@@ -126,10 +126,10 @@ def main() -> None:
     step_sim = model.raw.stepSimulation
     engine = 0.0
 
-    def timed_step() -> None:
+    def timed_step(*args: Any) -> None:
         nonlocal engine
         s = time.process_time()
-        step_sim()
+        step_sim(*args)
         engine += time.process_time() - s
 
     model.raw.stepSimulation = timed_step  # type: ignore[method-assign]

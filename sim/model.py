@@ -18,7 +18,6 @@ raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an 
 from __future__ import annotations
 
 import contextlib
-import functools
 import math
 import os
 import sys
@@ -137,22 +136,23 @@ WORLD_FRAME = pybullet.WORLD_FRAME
 
 
 class RawBullet:
-    """The pybullet calls of the step loop bound to one client. BulletClient's __getattr__ builds
-    a functools.partial on every attribute access, which cost ~5 us per call at ~20 calls a step
-    (benchmarks/realtime_factor.py)."""
+    """The pybullet functions of the step loop, called with the client id as their last
+    positional argument, e.g. `raw.stepSimulation(raw.client)`. BulletClient's __getattr__ builds
+    a functools.partial on every attribute access (~5 us per call at ~20 calls a step), and even a
+    prebuilt partial with the physicsClientId keyword costs 0.2-0.9 us more per call than
+    positional arguments (benchmarks/realtime_factor.py). Attributes rather than module globals
+    so that the benchmark can time each call."""
 
     def __init__(self, client_id: int):
-        def bind(name: str) -> Callable[..., Any]:
-            return functools.partial(getattr(pybullet, name), physicsClientId=client_id)
-
-        self.getBasePositionAndOrientation = bind("getBasePositionAndOrientation")
-        self.getBaseVelocity = bind("getBaseVelocity")
-        self.getLinkStates = bind("getLinkStates")
-        self.getJointState = bind("getJointState")
-        self.setJointMotorControl2 = bind("setJointMotorControl2")
-        self.applyExternalForce = bind("applyExternalForce")
-        self.applyExternalTorque = bind("applyExternalTorque")
-        self.stepSimulation = bind("stepSimulation")
+        self.client = client_id
+        self.getBasePositionAndOrientation = pybullet.getBasePositionAndOrientation
+        self.getBaseVelocity = pybullet.getBaseVelocity
+        self.getLinkStates = pybullet.getLinkStates
+        self.getJointState = pybullet.getJointState
+        self.setJointMotorControl2 = pybullet.setJointMotorControl2
+        self.applyExternalForce = pybullet.applyExternalForce
+        self.applyExternalTorque = pybullet.applyExternalTorque
+        self.stepSimulation = pybullet.stepSimulation
 
 
 @dataclass(slots=True)
@@ -648,27 +648,26 @@ class LiftModel:
 
     # ------------------------------------------------------------------ state
     def _base_state(self, body: int) -> BodyState:
-        c, q = self.raw.getBasePositionAndOrientation(body)
-        v, w = self.raw.getBaseVelocity(body)
+        raw = self.raw
+        c, q = raw.getBasePositionAndOrientation(body, raw.client)
+        v, w = raw.getBaseVelocity(body, raw.client)
         return BodyState(c, _matrix_from_quaternion(q), v, w, q)
 
     def _link_states(self) -> list[BodyState]:
-        states = self.raw.getLinkStates(
-            self.scissor_id,
-            self.link_triplet,
-            computeLinkVelocity=1,
-            computeForwardKinematics=1,
-        )
+        raw = self.raw
+        # computeLinkVelocity=1, computeForwardKinematics=1 (positional: see RawBullet)
+        states = raw.getLinkStates(self.scissor_id, self.link_triplet, 1, 1, raw.client)
         m = _matrix_from_quaternion
         return [BodyState(s[0], m(s[1]), s[6], s[7], s[1]) for s in states]
 
     # ------------------------------------------------------------------ one step
     def step(self) -> None:
-        p = self.raw
+        p, cid = self.raw, self.raw.client
         base = self._base_state(self.base_id)
         inner1 = self._base_state(self.scissor_id)
         outer1, outer4, plat = self._link_states()
-        acc_base, acc_inner1, acc_o1, acc_o4, acc_pl = (Accumulator() for _ in range(5))
+        acc_base, acc_inner1, acc_pl = Accumulator(), Accumulator(), Accumulator()
+        acc_o1, acc_o4 = Accumulator(), Accumulator()
 
         self._wheels(base, acc_base)
         self._bushings(base, inner1, acc_base, acc_inner1)
@@ -687,12 +686,15 @@ class LiftModel:
         for effect in self.effects:
             effect.apply(self, base, plat, acc_base, acc_pl)
 
-        s, sdot, *_ = p.getJointState(self.scissor_id, self.boom_joint)
+        joint = p.getJointState(self.scissor_id, self.boom_joint, cid)
+        s, sdot = joint[0], joint[1]
         self.piston += self.piston_rate * self.dt
         f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
         for effect in self.effects:
             f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
-        p.setJointMotorControl2(self.scissor_id, self.boom_joint, TORQUE_CONTROL, force=f_act)
+        p.setJointMotorControl2(
+            self.scissor_id, self.boom_joint, TORQUE_CONTROL, force=f_act, physicsClientId=cid
+        )
 
         for body, link, acc, cm in (
             (self.base_id, -1, acc_base, base.c),
@@ -701,8 +703,8 @@ class LiftModel:
             (self.scissor_id, self.i_outer4, acc_o4, outer4.c),
             (self.scissor_id, self.i_platform, acc_pl, plat.c),
         ):
-            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, WORLD_FRAME)
-            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), WORLD_FRAME)
+            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, WORLD_FRAME, cid)
+            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), WORLD_FRAME, cid)
 
         if self.record is not None:
             _, vs = plat.point(self.sensor_local)
@@ -710,7 +712,7 @@ class LiftModel:
             self.record.rows.append(
                 (self.t, *plat.c, *plat.q, *vs, *wf, base.c[0], base.v[0], *ext)
             )
-        p.stepSimulation()
+        p.stepSimulation(cid)
         self.t += self.dt
         self.steps_taken += 1
 
