@@ -86,19 +86,29 @@ class Profile:
 
     def _closest(self, cx: float, cz: float) -> tuple[float, float, float]:
         """Closest profile point (qx, qz) to (cx, cz) and its distance."""
-        best = (0.0, 0.0, math.inf)
+        # runs for every wheel every step: the best so far in locals, and the clamp of t to
+        # [0, 1] as conditionals (what max(0.0, min(1.0, t)) returns, NaN included), no calls
+        best_x = best_z = 0.0
+        best_d = math.inf
+        hypot = math.hypot
         for x0, z0, ex, ez, ll, lo, hi in self._seg:
-            if lo - cx >= best[2] or cx - hi >= best[2]:
+            if lo - cx >= best_d or cx - hi >= best_d:
                 continue  # farther in x alone than the best so far
-            t = 0.0 if ll == 0 else max(0.0, min(1.0, ((cx - x0) * ex + (cz - z0) * ez) / ll))
+            if ll == 0:
+                t = 0.0
+            else:
+                t = ((cx - x0) * ex + (cz - z0) * ez) / ll
+                t = t if t < 1.0 else 1.0
+                t = t if t > 0.0 else 0.0
             qx, qz = x0 + t * ex, z0 + t * ez
-            d = math.hypot(cx - qx, cz - qz)
-            if d < best[2]:
-                best = (qx, qz, d)
-        return best
+            d = hypot(cx - qx, cz - qz)
+            if d < best_d:
+                best_x, best_z, best_d = qx, qz, d
+        return best_x, best_z, best_d
 
     def wheel_contact(self, c: Vec, axle: Vec, r: float) -> tuple[float, Vec, Vec]:
-        if not self._applies(c[1]):
+        y_range = self.y_range  # not self._applies(c[1]), without the call
+        if y_range is not None and not y_range[0] <= c[1] <= y_range[1]:
             pen = r - c[2]
             return (pen, (0.0, 0.0, 1.0), (c[0], c[1], 0.0)) if pen > 0 else NO_CONTACT
         qx, qz, d = self._closest(c[0], c[2])
