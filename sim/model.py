@@ -821,12 +821,15 @@ class LiftModel:
         return f  # type: ignore[return-value]
 
     def _friction(self, vt: Vec, fn: float, mu_s: float, mu_d: float, stop: float) -> Vec:
-        speed = math.sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2])
+        vx, vy, vz = vt
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
         if speed < 1e-12 or fn <= 0.0:
             return (0.0, 0.0, 0.0)
         mu = forces.friction_coefficient(speed, mu_s, mu_d, self.v_stiction, self.v_transition)
-        mag = min(mu * fn, stop * speed) / speed
-        return (-mag * vt[0], -mag * vt[1], -mag * vt[2])
+        coulomb, cap = mu * fn, stop * speed
+        # min(coulomb, cap) without the call (8 friction contacts a step)
+        mag = (cap if cap < coulomb else coulomb) / speed
+        return (-mag * vx, -mag * vy, -mag * vz)
 
     def _bushings(
         self, base: BodyState, inner1: BodyState, acc_b: Accumulator, acc_i: Accumulator
