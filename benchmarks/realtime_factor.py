@@ -102,6 +102,17 @@ def profile(model: LiftModel, steps: int) -> None:
     print("(times are inclusive: _base_state and _link_states contain their pybullet calls)")
 
 
+def machine_reference_ms() -> float:
+    """CPU ms for 10^6 iterations of a plain Python float loop: a yardstick to compare the
+    real-time factor across machines (the VM of one session ran this loop 2.5-3x slower than
+    another's, and every figure of this benchmark with it)."""
+    c0 = time.process_time()
+    acc = 0.0
+    for i in range(1_000_000):
+        acc += i * 1e-6
+    return (time.process_time() - c0) * 1e3
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--dt", type=float, default=1e-3)
@@ -145,6 +156,7 @@ def main() -> None:
     print(f"  stepSimulation     {engine / steps * 1e6:.1f} us/step")
     print(f"  python forces      {(wall - engine) / steps * 1e6:.1f} us/step")
     print(f"real-time factor     {args.seconds / wall:.1f}  (goal >= 10)")
+    print(f"machine reference    {machine_reference_ms():.0f} ms CPU per 1e6 Python float adds")
 
 
 if __name__ == "__main__":
