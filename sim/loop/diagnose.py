@@ -73,6 +73,7 @@ class Candidate:
     heldout: dict[str, Any] = field(default_factory=dict)
     checks: dict[str, bool] = field(default_factory=dict)
     fitted: bool = False
+    factors: tuple[float, ...] = ()  # the recalibration factors its fit sits on
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -84,6 +85,7 @@ class Candidate:
             "delta_information_criterion": self.delta_ic,
             "checks": self.checks,
             "heldout": self.heldout,
+            "recalibration_factors": list(self.factors),
         }
 
 
@@ -373,6 +375,14 @@ def fit_candidate(
     plist = effect.parameters_for("accelerometer")
     start = [candidate.parameters[p.name] for p in plist]
     fit = _fit_effect(problem, recal, effects, effect.name, start, max_nfev)
+    nominal = (1.0,) * len(RECALIBRATION)
+    if tuple(recal) != nominal:
+        # the same fit on the nominal model: recalibration ran before any effect was known and
+        # may have taken this effect's signature for a parameter error (a gap's softening for a
+        # lower stiffness); the lower SSE on the fitted blocks wins
+        alt = _fit_effect(problem, nominal, effects, effect.name, start, max_nfev)
+        if float(alt.residual @ alt.residual) < float(fit.residual @ fit.residual):
+            fit, recal = alt, nominal
     values = tuple(float(v) for v in fit.values)
     after = problem.predict(recal, (*effects, (effect.name, values))).accel
     r0 = problem.residual(base_pred, problem.fit_mask)
@@ -407,6 +417,7 @@ def fit_candidate(
         "parameter_plausible": bool(plausible),
     }
     candidate.fitted = True
+    candidate.factors = tuple(recal)
     return candidate, after
 
 
@@ -525,6 +536,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         # criterion is dominated by the model's own discrepancy here and ranks less reliably)
         best, after = max(accepted, key=lambda ca: ca[0].heldout["improvement"])
         selected.append(best)
+        factors = best.factors
         effects = (*effects, (best.effect, tuple(best.parameters.values())))
         current = after
         current_metrics = response_metrics(
