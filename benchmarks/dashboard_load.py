@@ -17,20 +17,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import httpx
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # the end-to-end tests' server helper, shared rather than copied
+from tests.app.serving import serving  # noqa: E402
+
 CHROMIUM = "/usr/bin/chromium"
 DEFAULT_BODY = {
     "scenario": "tilt",
@@ -44,36 +43,6 @@ TIMINGS_JS = """() => {
           plotly_ready_ms: nav.domContentLoadedEventEnd,
           figure_fetched_ms: figure ? figure.responseEnd : null};
 }"""
-
-
-@contextmanager
-def served(workers: int):
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    folder = tempfile.mkdtemp(prefix="scissorlift-bench-")
-    command = [sys.executable, "-m", "cli.service", "serve", "--port", str(port),
-               "--workers", str(workers), "--db", f"sqlite:///{folder}/scissorlift.db"]  # fmt: skip
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    env.pop("SCISSORLIFT_API_TOKEN", None)
-    process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
-    base = f"http://127.0.0.1:{port}"
-    try:
-        assert process.stdout is not None
-        process.stdout.readline()
-        with httpx.Client(base_url=base, timeout=30) as client:
-            for _ in range(150):
-                try:
-                    if client.get("/api/health").json()["live_workers"] == workers:
-                        break
-                except httpx.TransportError:
-                    pass
-                time.sleep(0.2)
-        yield base
-    finally:
-        process.terminate()
-        process.wait(60)
 
 
 def run_sweep(base: str, body: dict[str, Any], timeout_s: float) -> int:
@@ -148,7 +117,10 @@ def main() -> None:
         url = f"{args.server.rstrip('/')}/sweep.html?ids={args.sweep}"
         report(url, measure(url, args.visits, args.screenshot))
         return
-    with served(workers=2) as base:
+    with (
+        tempfile.TemporaryDirectory(prefix="scissorlift-bench-") as folder,
+        serving(Path(folder), workers=2) as base,
+    ):
         sweep_id = run_sweep(base, args.body, args.timeout)
         url = f"{base}/sweep.html?ids={sweep_id}"
         report(url, measure(url, args.visits, args.screenshot))

@@ -50,6 +50,7 @@ RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal v
     ("stiffness_ratio_factor", "stiffness_ratio", 0.7, 1.4),
     ("wheel_stiffness_factor", "contacts.1.k_N_per_m_pow_e", 0.7, 1.4),
 )
+NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
 NUISANCE = 3  # per-channel sensor bias
 STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
 
@@ -375,14 +376,13 @@ def fit_candidate(
     plist = effect.parameters_for("accelerometer")
     start = [candidate.parameters[p.name] for p in plist]
     fit = _fit_effect(problem, recal, effects, effect.name, start, max_nfev)
-    nominal = (1.0,) * len(RECALIBRATION)
-    if tuple(recal) != nominal:
+    if tuple(recal) != NOMINAL:
         # the same fit on the nominal model: recalibration ran before any effect was known and
         # may have taken this effect's signature for a parameter error (a gap's softening for a
         # lower stiffness); the lower SSE on the fitted blocks wins
-        alt = _fit_effect(problem, nominal, effects, effect.name, start, max_nfev)
+        alt = _fit_effect(problem, NOMINAL, effects, effect.name, start, max_nfev)
         if float(alt.residual @ alt.residual) < float(fit.residual @ fit.residual):
-            fit, recal = alt, nominal
+            fit, recal = alt, NOMINAL
     values = tuple(float(v) for v in fit.values)
     after = problem.predict(recal, (*effects, (effect.name, values))).accel
     r0 = problem.residual(base_pred, problem.fit_mask)
@@ -484,12 +484,11 @@ def _nominal_start(problem: ResponseProblem, effects: Effects) -> tuple[tuple[fl
     final fit. Recalibration runs before any effect is known, so it can take an effect's
     signature for a parameter error (a gap's softening for a lower stiffness) and the effect
     then fits small from there; this start does not inherit that."""
-    nominal = (1.0,) * len(RECALIBRATION)
     refit: Effects = ()
     for name, values in effects:
-        fit = _fit_effect(problem, nominal, refit, name, list(values))
+        fit = _fit_effect(problem, NOMINAL, refit, name, list(values))
         refit = (*refit, (name, tuple(float(v) for v in fit.values)))
-    return nominal, refit
+    return NOMINAL, refit
 
 
 def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, Any]:
@@ -502,9 +501,8 @@ def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, 
 
 
 def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
-    nominal = (1.0,) * len(RECALIBRATION)
-    problem.align(nominal, ())
-    nominal_pred = problem.predict(nominal, ())
+    problem.align(NOMINAL, ())
+    nominal_pred = problem.predict(NOMINAL, ())
     if not nominal_pred.success:
         raise RuntimeError(f"baseline simulation failed: {nominal_pred.message}")
     recal = recalibrate(problem, ())
@@ -543,18 +541,17 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             problem.meas - problem.bias(current), current, problem.fs
         )
     if selected:  # final fit: recalibration and the selected effects together (full model)
-        saved = (factors, effects, [dict(c.parameters) for c in selected],
-                 [dict(c.intervals) for c in selected], current, problem.shift_s)  # fmt: skip
-        # two starts: the sequential fit, and the effects refitted on the nominal model; the
-        # lower SSE on the fitted blocks wins
-        fits = [joint_fit(problem, *start) for start in
-                ((factors, effects), _nominal_start(problem, effects))]  # fmt: skip
-        best_fit = min(fits, key=lambda f: f.ssr_fit)
+        sequential_shift = problem.shift_s
+        # starts: the sequential fit and, unless that already sits on the nominal model, the
+        # effects refitted on it; the lower SSE on the fitted blocks wins
+        starts = [(factors, effects)]
+        if factors != NOMINAL:
+            starts.append(_nominal_start(problem, effects))
+        best_fit = min((joint_fit(problem, *start) for start in starts), key=lambda f: f.ssr_fit)
         if _heldout(problem, base, best_fit.pred)["improvement_ci95"][0] <= 0.0:
-            # the joint refit lost the held-out improvement: keep the sequential fit
-            factors, effects, params, intervals, current, problem.shift_s = saved
-            for cand, p, iv in zip(selected, params, intervals, strict=True):
-                cand.parameters, cand.intervals = p, iv
+            # the joint refit lost the held-out improvement: keep the sequential fit (joint_fit
+            # changes nothing but the alignment)
+            problem.shift_s = sequential_shift
         else:
             factors, effects, current = best_fit.factors, best_fit.effects, best_fit.pred
             problem.shift_s = best_fit.shift_s
