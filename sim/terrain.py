@@ -1,9 +1,11 @@
 """Road surfaces and the contact geometry of a wheel (a thin disc) or a point against them.
 
-Every terrain answers `wheel_contact(centre, axle, radius)` with (penetration, normal, point) for
-the deepest point of the disc, and `point_contact(point)` for a point-like contact (the pothole
-protection device). Normals point out of the road. Flat and sloped roads are planes (3D disc test);
-a curb and a pothole are profiles z(x) along the travel direction, checked in the wheel's plane.
+Every terrain answers `wheel_contacts(centre, axle, radius)` with one (penetration, normal, point)
+per feature the disc touches (the road and a curb's edge at once, as the thesis's separate contacts
+1 and 2), `wheel_contact` with the deepest of them, and `point_contact(point)` for a point-like
+contact (the pothole protection device). Normals point out of the road. Flat and sloped roads are
+planes (3D disc test); a curb and a pothole are profiles z(x) along the travel direction, checked
+in the wheel's plane.
 """
 
 from __future__ import annotations
@@ -41,6 +43,10 @@ class Plane:
         px, py, pz = c[0] - r * dx / norm, c[1] - r * dy / norm, c[2] - r * dz / norm
         pen = -(n[0] * px + n[1] * py + n[2] * pz)
         return (pen, n, (px, py, pz)) if pen > 0.0 else NO_CONTACT
+
+    def wheel_contacts(self, c: Vec, axle: Vec, r: float) -> tuple[tuple[float, Vec, Vec], ...]:
+        contact = self.wheel_contact(c, axle, r)
+        return (contact,) if contact[0] > 0.0 else ()
 
     def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
         n = self.normal
@@ -116,6 +122,41 @@ class Profile:
             return NO_CONTACT
         n = ((c[0] - qx) / d, 0.0, (c[2] - qz) / d)
         return (r - d, n, (qx, c[1], qz))
+
+    def wheel_contacts(self, c: Vec, axle: Vec, r: float) -> tuple[tuple[float, Vec, Vec], ...]:
+        """Every profile feature the disc touches: per segment its closest point closer than r,
+        a vertex shared by two segments counted once. A wheel pressed against a curb's edge is
+        held by the road and the edge together, as ADAMS's separate wheel-road and wheel-curb
+        contacts (Table 5, ids 1 and 2) hold it; with the closest point alone the road contact
+        vanished whenever the edge penetrated deeper than the tyre's static deflection."""
+        y_range = self.y_range
+        cx, cy, cz = c
+        if y_range is not None and not y_range[0] <= cy <= y_range[1]:
+            pen = r - cz
+            return ((pen, (0.0, 0.0, 1.0), (cx, cy, 0.0)),) if pen > 0 else ()
+        found: list[tuple[float, float, float]] = []
+        hypot = math.hypot
+        for x0, z0, ex, ez, ll, lo, hi in self._seg:
+            if lo - cx >= r or cx - hi >= r:
+                continue
+            if ll == 0:
+                t = 0.0
+            else:
+                t = ((cx - x0) * ex + (cz - z0) * ez) / ll
+                t = t if t < 1.0 else 1.0
+                t = t if t > 0.0 else 0.0
+            qx, qz = x0 + t * ex, z0 + t * ez
+            d = hypot(cx - qx, cz - qz)
+            if d >= r or d < 1e-12:
+                continue
+            for fx, fz, _ in found:
+                if abs(fx - qx) < 1e-9 and abs(fz - qz) < 1e-9:
+                    break
+            else:
+                found.append((qx, qz, d))
+        return tuple(
+            (r - d, ((cx - qx) / d, 0.0, (cz - qz) / d), (qx, cy, qz)) for qx, qz, d in found
+        )
 
     def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
         """A point touching the profile; a point over a hole has nothing under it until it
