@@ -37,6 +37,7 @@ HELPERS = (
     "_rollers_on_platform",
     "_stowed_stop",
     "_ppd",
+    "_drive",
 )
 
 

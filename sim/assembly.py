@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 
+from sim import forces
 from sim import terrain as terrain_mod
 from sim.forces import step_cubic
-from sim.model import LiftModel
+from sim.model import Drive, LiftModel
 from sim.params import LiftParams
 
 SETTLE_DAMPING = 2.0  # 1/s, temporary velocity damping while settling (removed afterwards)
@@ -99,8 +100,28 @@ def raise_lift(model: LiftModel, target_height_m: float, duration_s: float) -> N
     model.piston_rate = 0.0
 
 
-def set_travel_speed(model: LiftModel, speed_m_per_s: float) -> None:
-    """Give every part the same forward velocity (the lift arriving at a test feature)."""
+def drive_force_n(model: LiftModel, speed_m_per_s: float) -> float:
+    """The traction that holds `speed_m_per_s` on a level road: the wheels are rigid to the base
+    and slide (thesis 3.3), so the drive must match their friction, mu(v) times the summed wheel
+    normal force of the settled lift (= its weight on a level road)."""
+    law = model.wheel_law
+    mu = forces.friction_coefficient(
+        speed_m_per_s, law.mu_static, law.mu_dynamic, model.v_stiction, model.v_transition
+    )
+    return abs(mu) * sum(model.last_wheel_forces)
+
+
+def set_travel_speed(
+    model: LiftModel,
+    speed_m_per_s: float,
+    driven: bool = True,
+    release_on_front_drop: bool = False,
+) -> None:
+    """Give every part the same forward velocity (the lift arriving at a test feature) and, when
+    `driven`, switch on the drive that keeps it at that speed (`model.Drive`)."""
+    model.drive = (
+        Drive(drive_force_n(model, speed_m_per_s), release_on_front_drop) if driven else None
+    )
     p = model.p
     p.resetBaseVelocity(model.base_id, (speed_m_per_s, 0, 0), (0, 0, 0))
     p.resetBaseVelocity(model.scissor_id, (speed_m_per_s, 0, 0), (0, 0, 0))

@@ -18,6 +18,7 @@ raises the lift (Fig. 7). Bullet's own collision is unused: every contact is an 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import sys
@@ -217,6 +218,21 @@ class ExternalLoad:
     force_world: Callable[[float], Vec]
 
 
+@dataclass
+class Drive:
+    """The lift's own drive: a horizontal +X traction force on the chassis at the road under the
+    front (driven) wheels, split between those touching the road (thesis 3.1: front-wheel
+    hydraulic drive). `assembly.set_travel_speed` sizes it to the wheel-road friction at the travel
+    speed, so the lift travels steadily at that speed and is still driven when it meets a curb
+    (ISO 16368 and thesis 3.2: the lift is *driven* into the curb). With `release_on_front_drop`
+    it cuts out for good once a front wheel leaves the road (the pothole test: "driven until a
+    front wheel dropped into the pothole")."""
+
+    force_n: float
+    release_on_front_drop: bool = False
+    released: bool = False
+
+
 class ModelEffect(Protocol):
     """An optional extra force element (sim.loop's candidate effects use it).
 
@@ -297,6 +313,7 @@ class LiftModel:
         self.gravity: Vec = (0.0, 0.0, -params.gravity)
         self.record: Record | None = None
         self.external_loads: list[ExternalLoad] = []
+        self.drive: Drive | None = None
         self.ppd_points_local = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
         self.steps_taken = 0  # every step since construction, settling included (never restored)
@@ -670,6 +687,8 @@ class LiftModel:
         acc_o1, acc_o4 = Accumulator(), Accumulator()
 
         self._wheels(base, acc_base)
+        if self.drive is not None:
+            self._drive(base, acc_base)
         self._bushings(base, inner1, acc_base, acc_inner1)
         self._rollers_on_base(base, outer1, acc_base, acc_o1)
         self._rollers_on_platform(plat, outer4, acc_pl, acc_o4)
@@ -727,7 +746,7 @@ class LiftModel:
         k, e, cmax, depth, dtm = law.k, law.exponent, law.cmax, law.depth, self.dtm_wheel
         R, (cx, cy, cz), (vx, vy, vz), (wx, wy, wz) = base.R, base.c, base.v, base.w
         axle = (R[1], R[4], R[7])  # base Y axis in world
-        wheel_contact = self.road.wheel_contact
+        wheel_contacts = self.road.wheel_contacts
         stick = self.stick_k > 0.0
         wf = self.last_wheel_forces
         for i, (x, y, z) in enumerate(self.wheel_local):
@@ -736,28 +755,52 @@ class LiftModel:
                 cy + (R[3] * x + R[4] * y + R[5] * z),
                 cz + (R[6] * x + R[7] * y + R[8] * z),
             )
-            pen, n, pt = wheel_contact(centre, axle, r)
-            if pen <= 0.0:
-                wf[i] = 0.0
-                continue
-            (nx, ny, nz), (px, py, pz) = n, pt
-            rx, ry, rz = px - cx, py - cy, pz - cz
-            ux = vx + wy * rz - wz * ry  # velocity of the contact point (_point_velocity)
-            uy = vy + wz * rx - wx * rz
-            uz = vz + wx * ry - wy * rx
-            vn = ux * nx + uy * ny + uz * nz
-            fn = forces.impact_normal_force(pen, -vn, k, e, cmax, depth, dtm)
-            wf[i] = fn
-            vt = (ux - vn * nx, uy - vn * ny, uz - vn * nz)
-            if stick:
-                ft = self._stick_friction(i, pt, vt, n, fn, law.mu_static)
-            else:
-                ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
-            acc.add_at(fn * nx + ft[0], fn * ny + ft[1], fn * nz + ft[2], rx, ry, rz)
+            total = 0.0
+            # the road, and a curb's or pothole's edge where the wheel touches one (contact 2)
+            for j, (pen, n, pt) in enumerate(wheel_contacts(centre, axle, r)):
+                (nx, ny, nz), (px, py, pz) = n, pt
+                rx, ry, rz = px - cx, py - cy, pz - cz
+                ux = vx + wy * rz - wz * ry  # velocity of the contact point (_point_velocity)
+                uy = vy + wz * rx - wx * rz
+                uz = vz + wx * ry - wy * rx
+                vn = ux * nx + uy * ny + uz * nz
+                fn = forces.impact_normal_force(pen, -vn, k, e, cmax, depth, dtm)
+                total += fn
+                vt = (ux - vn * nx, uy - vn * ny, uz - vn * nz)
+                if stick and j == 0:  # the stick anchor is the tyre's patch on a plane road
+                    ft = self._stick_friction(i, pt, vt, n, fn, law.mu_static)
+                else:
+                    ft = self._friction(vt, fn, law.mu_static, law.mu_dynamic, self.friction_stop)
+                acc.add_at(fn * nx + ft[0], fn * ny + ft[1], fn * nz + ft[2], rx, ry, rz)
+            wf[i] = total
         if stick:
             for i in range(4):
                 if wf[i] == 0.0:
                     self.stick_anchor[i] = None
+
+    def _drive(self, base: BodyState, acc: Accumulator) -> None:
+        drive, wf = self.drive, self.last_wheel_forces
+        assert drive is not None
+        if drive.released:
+            return
+        left, right = wf[0] > 0.0, wf[1] > 0.0
+        if drive.release_on_front_drop and not (left and right):
+            drive.released = True
+            return
+        if not (left or right):
+            return
+        share, R, r = drive.force_n / (left + right), base.R, self.wheel_radius
+        for i, touching in enumerate((left, right)):
+            if touching:  # at = base.point(wheel centre) - (0, 0, r), as r = at - cm
+                x, y, z = self.wheel_local[i]
+                acc.add_at(
+                    share,
+                    0.0,
+                    0.0,
+                    R[0] * x + R[1] * y + R[2] * z,
+                    R[3] * x + R[4] * y + R[5] * z,
+                    R[6] * x + R[7] * y + R[8] * z - r,
+                )
 
     def _ppd(self, base: BodyState, acc: Accumulator) -> None:
         """The pothole protection device: IMPACT contacts at its points (40 at 5 cm spacing).
@@ -1001,6 +1044,7 @@ class LiftModel:
             "stick_anchor": list(self.stick_anchor),
             "ppd_points_local": list(self.ppd_points_local),
             "n_loads": len(self.external_loads),
+            "drive": None if self.drive is None else dataclasses.replace(self.drive),
         }
 
     def restore(self, snap: dict[str, Any]) -> None:
@@ -1014,6 +1058,7 @@ class LiftModel:
         self.stick_anchor = list(snap["stick_anchor"])
         self.ppd_points_local = list(snap["ppd_points_local"])
         del self.external_loads[snap["n_loads"] :]
+        self.drive = None if snap["drive"] is None else dataclasses.replace(snap["drive"])
         self.record = None
 
     def set_gravity(self, g: Vec) -> None:
@@ -1098,8 +1143,9 @@ class LiftModel:
         axle = (base.R[1], base.R[4], base.R[7])
         law = self.wheel_law
         for local in self.wheel_local:
-            pen, _, _ = self.road.wheel_contact(base.point(local)[0], axle, self.wheel_radius)
-            if pen > 0:
+            for pen, _, _ in self.road.wheel_contacts(
+                base.point(local)[0], axle, self.wheel_radius
+            ):
                 total += law.k * pen ** (law.exponent + 1) / (law.exponent + 1)
         k = self.bushing_k
         for r_i, r_b in zip(self.bushing_inner1, self.bushing_base, strict=True):

@@ -1,8 +1,10 @@
 """The thesis's dynamic validation tests (section 4.1): direct curb impact and pothole depression.
 
 Test conditions (thesis 3.2, 4.1): full height 5.8 m, rated loads at the test locations, travel at
-0.29 m/s. The lift arrives at the feature already moving (the wheels are rigid to the base and do
-not roll, thesis 3.3; no drive force acts after contact). Curb height and pothole size are
+0.29 m/s. The lift arrives at the feature already moving and driven: its wheels are rigid to the
+base and slide (thesis 3.3), so a drive force equal to their friction at 0.29 m/s keeps the speed
+(`model.Drive`). It stays on into the curb (the lift is driven into it) and cuts out when a front
+wheel drops into the pothole. Curb height and pothole size are
 estimates (docs/model.md); the accelerometer sits on the main platform floor.
 """
 
@@ -87,7 +89,7 @@ def build_test(
     model = settled_lift(params, 5.8, time_step_s, road)
     if test == "pothole":
         model.ppd_points_local = ppd_points(params, ppd_clearance_m)
-    set_travel_speed(model, speed)
+    set_travel_speed(model, speed, release_on_front_drop=test == "pothole")
     return model
 
 

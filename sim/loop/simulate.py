@@ -10,6 +10,7 @@ them by parameter hash.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
@@ -66,6 +67,7 @@ class ResponseSimulator:
         self._state = self.model.p.saveState()
         self._piston = self.model.piston
         self._stick = list(getattr(self.model, "stick_anchor", []))  # Python-side contact state
+        self._drive = None if self.model.drive is None else dataclasses.replace(self.model.drive)
         self.runs = 0
         self._tilt_stiffness: float | None = None
 
@@ -108,6 +110,7 @@ class ResponseSimulator:
         model.t, model.piston, model.piston_rate = 0.0, self._piston, 0.0
         if self._stick:
             model.stick_anchor = list(self._stick)
+        model.drive = None if self._drive is None else dataclasses.replace(self._drive)
 
     def tilt_stiffness(self, torque_N_m: float = 4000.0) -> float:
         """Static stiffness of the stack's tilt relative to the chassis, N m/rad: apply a torque

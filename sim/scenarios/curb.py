@@ -6,8 +6,9 @@ margin (sim.search): if the CG never passed, the smallest remaining rise R - h o
 edge line, m; if it passed, minus the kinetic energy it carried over, as CG height KE/(m g). Both
 shrink to zero at the threshold speed, which Brent's method then finds.
 
-The lift arrives already moving (its wheels are rigid to the base and slide, thesis 3.3; no drive
-force after contact), 5 mm from the curb.
+The lift arrives already moving, 5 mm from the curb, and driven: its wheels are rigid to the base
+and slide (thesis 3.3), so a drive force equal to their friction at v keeps it at v, and stays on
+through the impact (`model.Drive`; ISO 16368: the lift is driven into the curb).
 """
 
 from __future__ import annotations

@@ -9,7 +9,8 @@ passes over the line through those two points. Margin as in the curb test (sim.s
 smallest remaining rise of the CG over that line, or minus the kinetic energy carried over it.
 
 The device is two steel bars under the chassis sides between the wheels (sim.validation.ppd_points)
-with the thesis's contact 3 (steel on the road edge).
+with the thesis's contact 3 (steel on the road edge). The lift arrives driven (`model.Drive`, as in
+the curb test); the drive cuts out when the right front wheel leaves the road.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ class PotholeRig:
         model.restore(self.snap)
         model.ppd_points_local = ppd_points(self.params, device_height_mm / 1e3)
         weight = lift_mass_kg(model) * self.params.gravity
-        set_travel_speed(model, self.speed_m_per_s)
+        set_travel_speed(model, self.speed_m_per_s, release_on_front_drop=True)
         return rock(model, self.axis, device_height_mm, weight, MAX_DURATION_S, 0.8)
 
 

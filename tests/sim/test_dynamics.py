@@ -32,8 +32,8 @@ def test_curb_pitch_frequency_in_measured_range(curb):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="open: 7.34 Hz vs 4-7 Hz since the ADAMS stiction law needed L = 1.50 m for the "
-    "pitch frequency (7.0 Hz at 1.46 m, docs/model.md)",
+    reason="open: 7.66 Hz vs 4-7 Hz at L = 1.54 m, the pin length the driven curb test's pitch "
+    "frequency needs (the mode mixes the actuator with the base connections, docs/model.md)",
 )
 def test_curb_vertical_content_between_4_and_7_hz(curb):
     assert 4.0 <= curb.metrics["vertical_frequency_hz"] <= 7.0
@@ -43,13 +43,29 @@ def test_symmetric_curb_impact_has_no_lateral_response(curb):
     assert curb.metrics["lateral_to_longitudinal_peak_ratio"] < 1e-6
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: log decrement 1.26 vs 0.20-0.40; the chassis slides under the rocking "
-    "reaction and the road friction damps the pitch (docs/model.md)",
-)
 def test_curb_log_decrement_between_020_and_040(curb):
+    """A prediction: nothing was tuned on it (docs/model.md). Undriven, the chassis slides under
+    the rocking reaction and the road friction damps the pitch to 1.26."""
     assert 0.20 <= curb.metrics["log_decrement"] <= 0.40
+
+
+def test_drive_holds_the_travel_speed_and_undriven_the_lift_coasts_to_rest():
+    """The drive equals the sliding wheels' friction at the travel speed (sim.assembly)."""
+    from sim.assembly import set_travel_speed
+
+    speeds = {}
+    for driven in (True, False):
+        model = settled_lift(LiftParams.default(), 5.8)
+        set_travel_speed(model, 0.29, driven=driven)
+        for _ in range(1500):
+            model.step()
+        speeds[driven] = model.base_state().v[0]
+        if driven:
+            force = model.drive.force_n
+        model.close()
+    assert speeds[True] == pytest.approx(0.29, rel=0.02)
+    assert speeds[False] < 0.1  # friction ~0.038 g decelerates it by ~0.37 m/s^2
+    assert force == pytest.approx(0.0389 * 1419.0 * 9.81, rel=0.01)  # mu(0.29) W
 
 
 def test_pothole_pitch_near_1hz(pothole):

@@ -191,11 +191,16 @@ def test_fall_arrest_accepts_a_user_force_csv() -> None:
 # --------------------------------------------------------------------------- the thesis's numbers
 def _thesis_cases() -> list:
     known_misses = {
-        ("lateral", 0.2): "ours ~570 N: the thesis's lateral and tilt numbers are inconsistent",
-        ("lateral", 1.0): "ours ~664 N: see docs/model.md, lateral force",
+        (
+            "tilt",
+            0.2,
+        ): "ours 6.28 deg, -4.1%: L = 1.54 m (the driven curb test's pitch calibration) "
+        "softens the roll at SR 0.2 (6.38 deg at L = 1.50 m)",
+        ("lateral", 0.2): "ours ~560 N: the thesis's lateral and tilt numbers are inconsistent",
+        ("lateral", 1.0): "ours ~662 N: see docs/model.md, lateral force",
         ("lateral", 10.0): "ours ~690 N: see docs/model.md, lateral force",
-        ("curb", 10.0): "ours ~1.54 m/s: stiffening does not raise the curb threshold here",
-        ("pothole", 10.0): "ours ~26.2 mm, -8%: the curve flattens above SR 2 below the thesis",
+        ("curb", 10.0): "ours ~1.62 m/s: stiffening does not raise the curb threshold here",
+        ("pothole", 10.0): "ours ~26.0 mm, -8.6%: the curve flattens above SR 2 below the thesis",
     }
     cases = []
     for scenario, values in THESIS.items():
@@ -214,7 +219,7 @@ def test_threshold_against_the_thesis(scenario: str, ratio: float, value: float)
     assert ours == pytest.approx(value, rel=TOLERANCE[scenario])
 
 
-@pytest.mark.xfail(strict=True, reason="ours 1.49 vs 1.62 m/s: softening lowers it (thesis: not)")
+@pytest.mark.xfail(strict=True, reason="ours 1.56 vs 1.67 m/s: softening lowers it (thesis: not)")
 def test_curb_below_unit_stiffness_does_not_change_the_threshold() -> None:
     assert threshold("curb", 0.2)["threshold"] == pytest.approx(
         threshold("curb", 1.0)["threshold"], rel=0.02
