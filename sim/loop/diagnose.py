@@ -31,7 +31,7 @@ from sim.loop import fitting
 from sim.loop.dataset import Dataset
 from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext
 from sim.loop.residual import band, effective_samples, lowpass, response_metrics
-from sim.loop.simulate import SimulatorCache
+from sim.loop.simulate import ResponseSimulator, SimulatorCache
 from sim.params import LiftParams
 from sim.provenance import provenance
 
@@ -45,6 +45,10 @@ MAX_EFFECTS = 2
 SHORTLIST = 2
 MIN_SCORE = 0.03
 MIN_HELDOUT_IMPROVEMENT = 0.10  # lower 95 % bound of the held-out SSE reduction to accept
+# an effect's held-out signature (its fit minus the model without it) must be this many times the
+# model's own time-step error (the model at half the step minus the model): on clean records the
+# spurious fits sit at 0.5-0.9, realistic effects at 4-17 (docs/loop.md)
+NUMERICAL_MARGIN = 2.0
 ALIGN_RANGE_S = (-0.02, 0.06)
 RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal value
     ("stiffness_ratio_factor", "stiffness_ratio", 0.7, 1.4),
@@ -75,6 +79,7 @@ class Candidate:
     checks: dict[str, bool] = field(default_factory=dict)
     fitted: bool = False
     factors: tuple[float, ...] = ()  # the recalibration factors its fit sits on
+    signature_to_numerical: float = math.nan  # held-out signature over the time-step error
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -87,6 +92,7 @@ class Candidate:
             "checks": self.checks,
             "heldout": self.heldout,
             "recalibration_factors": list(self.factors),
+            "signature_to_numerical_error": self.signature_to_numerical,
         }
 
 
@@ -120,6 +126,7 @@ class ResponseProblem:
         self.weights = self._weights(raw)
         self.shift_s = 0.0
         self._raw: dict[Any, tuple[np.ndarray, np.ndarray, bool, str]] = {}
+        self._numerical: dict[tuple[float, ...], np.ndarray] = {}
         self.simulations = 0
 
     def _weights(self, raw: np.ndarray) -> np.ndarray:
@@ -165,7 +172,12 @@ class ResponseProblem:
                     elements += effect.elements(self.values_of(effect, values), context)
             out = sim.run(elements)
             self.simulations += 1
-            self._raw[key] = (out.t_s, out.accel_m_per_s2, out.success, out.message)
+            # low-passed at the simulation's own rate before it is sampled on the record's grid,
+            # as a real accelerometer's anti-alias filter does: point-sampling the impact's
+            # content above the Nyquist rate folds it into the fitted band
+            fs_model = 1.0 / float(np.median(np.diff(out.t_s)))
+            accel = lowpass(out.accel_m_per_s2, fs_model) if out.success else out.accel_m_per_s2
+            self._raw[key] = (out.t_s, accel, out.success, out.message)
         return self._raw[key]
 
     def predict(self, recal: tuple[float, ...], effects: Effects) -> Prediction:
@@ -194,6 +206,29 @@ class ResponseProblem:
         fine = np.arange(best - 1e-3, best + 1e-3 + 1e-9, 1e-4)
         self.shift_s = float(fine[int(np.argmin([cost(s) for s in fine]))])
         return self.shift_s
+
+    def numerical_error(self, recal: tuple[float, ...]) -> np.ndarray:
+        """The model's own time-step error on the record's grid: the recalibrated model at half
+        the step minus the model at the fit's step (same alignment), weighted as the residual.
+        An effect whose signature is not larger than this cannot be told from it."""
+        key = tuple(round(x, 10) for x in recal)
+        if key not in self._numerical:
+            params = self.params_for(recal, ())
+            fine = ResponseSimulator(
+                self.cache.test, params, self.cache.speed, self.cache.dt / 2, self.cache.duration
+            )
+            try:
+                out = fine.run()
+            finally:
+                fine.close()
+            self.simulations += 1
+            fs_model = 1.0 / float(np.median(np.diff(out.t_s)))
+            accel = lowpass(out.accel_m_per_s2, fs_model)
+            coarse = self.predict(recal, ()).accel
+            self._numerical[key] = (self._on_grid(out.t_s, accel, self.shift_s) - coarse) * (
+                self.weights
+            )
+        return self._numerical[key]
 
     # ------------------------------------------------------------------ residuals
     def bias(self, pred: np.ndarray) -> np.ndarray:
@@ -235,18 +270,25 @@ def _heldout(problem: ResponseProblem, before: np.ndarray, after: np.ndarray) ->
     )
 
 
-def recalibrate(problem: ResponseProblem, effects: Effects, max_nfev: int = 4) -> dict[str, Any]:
+def recalibrate(
+    problem: ResponseProblem, effects: Effects, max_nfev: int = 6, step: float = 0.01
+) -> dict[str, Any]:
     low = np.array([lo for _n, _p, lo, _hi in RECALIBRATION])
     high = np.array([hi for _n, _p, _lo, hi in RECALIBRATION])
 
     def fun(x: np.ndarray) -> np.ndarray:
-        pred = problem.predict(tuple(float(v) for v in x), effects)
+        # the trigger offset is profiled out (re-aligned for every candidate): with it held at
+        # the nominal model's, the tyre stiffness went to mimic the timing (1.017 for a true
+        # 0.984 on a clean record, and a mass offset was then "found")
+        recal = tuple(float(v) for v in x)
+        problem.align(recal, effects)
+        pred = problem.predict(recal, effects)
         return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
 
     start = np.ones(len(low))
     start[0] = _stiffness_start(problem, effects, low[0], high[0])
     fit = fitting.bounded_fit(
-        fun, start, low, high, problem.n_eff_ratio, step=0.03, max_nfev=max_nfev
+        fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev
     )
     names = [n for n, _p, _lo, _hi in RECALIBRATION]
     return {
@@ -375,6 +417,7 @@ def fit_candidate(
     effect = LIBRARY[candidate.effect]
     plist = effect.parameters_for("accelerometer")
     start = [candidate.parameters[p.name] for p in plist]
+    numerical = problem.numerical_error(recal)
     fit = _fit_effect(problem, recal, effects, effect.name, start, max_nfev)
     if tuple(recal) != NOMINAL:
         # the same fit on the nominal model: recalibration ran before any effect was known and
@@ -395,6 +438,9 @@ def fit_candidate(
     )
     delta_ic = _ic(problem, r1, k0 + len(plist), ratio) - _ic(problem, r0, k0, ratio)
     held = _heldout(problem, base_pred, after)
+    m = problem.held_mask
+    signature = float(np.linalg.norm(((after - base_pred) * problem.weights)[m]))
+    candidate.signature_to_numerical = signature / max(float(np.linalg.norm(numerical[m])), 1e-12)
     size_ok = any(
         p.size and (iv[0] > p.null or iv[1] < p.null)
         for p, iv in zip(plist, fit.intervals, strict=True)
@@ -415,6 +461,9 @@ def fit_candidate(
         ),
         "parameter_ci_excludes_null": bool(size_ok),
         "parameter_plausible": bool(plausible),
+        "signature_exceeds_numerical_error": bool(
+            candidate.signature_to_numerical > NUMERICAL_MARGIN
+        ),
     }
     candidate.fitted = True
     candidate.factors = tuple(recal)
