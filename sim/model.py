@@ -687,7 +687,7 @@ class LiftModel:
         acc_o1, acc_o4 = Accumulator(), Accumulator()
 
         self._wheels(base, acc_base)
-        if self.drive is not None:
+        if self.drive is not None and not self.drive.released:
             self._drive(base, acc_base)
         self._bushings(base, inner1, acc_base, acc_inner1)
         self._rollers_on_base(base, outer1, acc_base, acc_o1)

@@ -134,7 +134,7 @@ class Profile:
         if y_range is not None and not y_range[0] <= cy <= y_range[1]:
             pen = r - cz
             return ((pen, (0.0, 0.0, 1.0), (cx, cy, 0.0)),) if pen > 0 else ()
-        found: list[tuple[float, float, float]] = []
+        found: list[tuple[float, Vec, Vec]] = []  # built in place: this runs per wheel per step
         hypot = math.hypot
         for x0, z0, ex, ez, ll, lo, hi in self._seg:
             if lo - cx >= r or cx - hi >= r:
@@ -149,14 +149,12 @@ class Profile:
             d = hypot(cx - qx, cz - qz)
             if d >= r or d < 1e-12:
                 continue
-            for fx, fz, _ in found:
+            for _pen, _n, (fx, _fy, fz) in found:
                 if abs(fx - qx) < 1e-9 and abs(fz - qz) < 1e-9:
                     break
             else:
-                found.append((qx, qz, d))
-        return tuple(
-            (r - d, ((cx - qx) / d, 0.0, (cz - qz) / d), (qx, cy, qz)) for qx, qz, d in found
-        )
+                found.append((r - d, ((cx - qx) / d, 0.0, (cz - qz) / d), (qx, cy, qz)))
+        return tuple(found)
 
     def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
         """A point touching the profile; a point over a hole has nothing under it until it

@@ -105,6 +105,7 @@ def run_response(
     SPEED_M_PER_S.check("speed_m_per_s", speed_m_per_s)
     params = params or LiftParams.default()
     model = build_test(test, params, speed_m_per_s, time_step_s)
+    drive_n = model.drive.force_n if model.drive is not None else 0.0
     model.record = Record()
     steps = int(round(duration_s / time_step_s))
     check_every = max(1, int(round(0.1 / time_step_s)))
@@ -119,7 +120,10 @@ def run_response(
         params, time_step_s, test=test, speed_m_per_s=speed_m_per_s, duration_s=duration_s
     )
     model.close()
-    return analyse_response(test, series, np.array(model.gravity), prov)
+    result = analyse_response(test, series, np.array(model.gravity), prov)
+    if result.success:
+        result.metrics["drive_force_N"] = drive_n  # mu(v) x weight, sim.assembly.drive_force_n
+    return result
 
 
 def analyse_response(

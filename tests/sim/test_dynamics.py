@@ -49,7 +49,7 @@ def test_curb_log_decrement_between_020_and_040(curb):
     assert 0.20 <= curb.metrics["log_decrement"] <= 0.40
 
 
-def test_drive_holds_the_travel_speed_and_undriven_the_lift_coasts_to_rest():
+def test_drive_holds_the_travel_speed_and_undriven_the_lift_coasts_to_rest(curb):
     """The drive equals the sliding wheels' friction at the travel speed (sim.assembly)."""
     from sim.assembly import set_travel_speed
 
@@ -66,6 +66,7 @@ def test_drive_holds_the_travel_speed_and_undriven_the_lift_coasts_to_rest():
     assert speeds[True] == pytest.approx(0.29, rel=0.02)
     assert speeds[False] < 0.1  # friction ~0.038 g decelerates it by ~0.37 m/s^2
     assert force == pytest.approx(0.0389 * 1419.0 * 9.81, rel=0.01)  # mu(0.29) W
+    assert curb.metrics["drive_force_N"] == pytest.approx(force, rel=1e-6)  # reported beside
 
 
 def test_pothole_pitch_near_1hz(pothole):
