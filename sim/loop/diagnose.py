@@ -79,6 +79,7 @@ class Candidate:
     checks: dict[str, bool] = field(default_factory=dict)
     fitted: bool = False
     factors: tuple[float, ...] = ()  # the recalibration factors its fit sits on
+    shift_s: float = 0.0  # the trigger offset its fit is aligned at
     signature_to_numerical: float = math.nan  # held-out signature over the time-step error
 
     def as_dict(self) -> dict[str, Any]:
@@ -394,7 +395,9 @@ def _fit_effect(
     high = np.array([p.high for p in plist])
 
     def fun(x: np.ndarray) -> np.ndarray:
-        pred = problem.predict(recal, (*effects, (name, tuple(float(v) for v in x))))
+        trial = (*effects, (name, tuple(float(v) for v in x)))
+        problem.align(recal, trial)  # the trigger offset profiled out, as in recalibration
+        pred = problem.predict(recal, trial)
         return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
 
     x0 = np.array(start, float)
@@ -417,17 +420,25 @@ def fit_candidate(
     effect = LIBRARY[candidate.effect]
     plist = effect.parameters_for("accelerometer")
     start = [candidate.parameters[p.name] for p in plist]
+    baseline_shift = problem.shift_s
     numerical = problem.numerical_error(recal)
     fit = _fit_effect(problem, recal, effects, effect.name, start, max_nfev)
     if tuple(recal) != NOMINAL:
         # the same fit on the nominal model: recalibration ran before any effect was known and
         # may have taken this effect's signature for a parameter error (a gap's softening for a
         # lower stiffness); the lower SSE on the fitted blocks wins
-        alt = _fit_effect(problem, NOMINAL, effects, effect.name, start, max_nfev)
+        # started at the effect's typical size: the screening estimate was taken on the
+        # recalibrated model, where the absorbed effect looks small (clearance seed 1: 0.12 mrad
+        # for a true 1.18, whose basin on the nominal model is +-0.15 mrad wide)
+        typical = [p.probe if p.size else v for p, v in zip(plist, start, strict=True)]
+        alt = _fit_effect(problem, NOMINAL, effects, effect.name, typical, max_nfev)
         if float(alt.residual @ alt.residual) < float(fit.residual @ fit.residual):
             fit, recal = alt, NOMINAL
     values = tuple(float(v) for v in fit.values)
+    problem.align(recal, (*effects, (effect.name, values)))
+    candidate.shift_s = problem.shift_s
     after = problem.predict(recal, (*effects, (effect.name, values))).accel
+    problem.shift_s = baseline_shift
     r0 = problem.residual(base_pred, problem.fit_mask)
     r1 = fit.residual
     ratio = min(problem.n_eff_ratio(r0), problem.n_eff_ratio(r1))
@@ -504,6 +515,7 @@ def joint_fit(
 
     def fun(x: np.ndarray) -> np.ndarray:
         rec, eff = unpack(x)
+        problem.align(rec, eff)  # the trigger offset profiled out
         pred = problem.predict(rec, eff)
         return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
 
@@ -584,6 +596,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         best, after = max(accepted, key=lambda ca: ca[0].heldout["improvement"])
         selected.append(best)
         factors = best.factors
+        problem.shift_s = best.shift_s
         effects = (*effects, (best.effect, tuple(best.parameters.values())))
         current = after
         current_metrics = response_metrics(
