@@ -37,7 +37,6 @@ HELPERS = (
     "_rollers_on_platform",
     "_stowed_stop",
     "_ppd",
-    "_drive",
 )
 
 

@@ -314,6 +314,7 @@ class LiftModel:
         self.record: Record | None = None
         self.external_loads: list[ExternalLoad] = []
         self.drive: Drive | None = None
+        self._wheel_offsets: list[Vec] = [(0.0, 0.0, 0.0)] * 4  # _wheels: R local per wheel
         self.ppd_points_local = []  # pothole protection device contact points on base
         self.piston_rate = 0.0
         self.steps_taken = 0  # every step since construction, settling included (never restored)
@@ -687,8 +688,6 @@ class LiftModel:
         acc_o1, acc_o4 = Accumulator(), Accumulator()
 
         self._wheels(base, acc_base)
-        if self.drive is not None and not self.drive.released:
-            self._drive(base, acc_base)
         self._bushings(base, inner1, acc_base, acc_inner1)
         self._rollers_on_base(base, outer1, acc_base, acc_o1)
         self._rollers_on_platform(plat, outer4, acc_pl, acc_o4)
@@ -749,12 +748,15 @@ class LiftModel:
         wheel_contacts = self.road.wheel_contacts
         stick = self.stick_k > 0.0
         wf = self.last_wheel_forces
+        offsets = self._wheel_offsets  # R local per wheel, kept for the drive
         for i, (x, y, z) in enumerate(self.wheel_local):
-            centre = (  # base.point(local)[0]
-                cx + (R[0] * x + R[1] * y + R[2] * z),
-                cy + (R[3] * x + R[4] * y + R[5] * z),
-                cz + (R[6] * x + R[7] * y + R[8] * z),
+            ox, oy, oz = (
+                R[0] * x + R[1] * y + R[2] * z,
+                R[3] * x + R[4] * y + R[5] * z,
+                R[6] * x + R[7] * y + R[8] * z,
             )
+            offsets[i] = (ox, oy, oz)
+            centre = (cx + ox, cy + oy, cz + oz)  # base.point(local)[0]
             total = 0.0
             # the road, and a curb's or pothole's edge where the wheel touches one (contact 2)
             for j, (pen, n, pt) in enumerate(wheel_contacts(centre, axle, r)):
@@ -777,30 +779,20 @@ class LiftModel:
             for i in range(4):
                 if wf[i] == 0.0:
                     self.stick_anchor[i] = None
-
-    def _drive(self, base: BodyState, acc: Accumulator) -> None:
-        drive, wf = self.drive, self.last_wheel_forces
-        assert drive is not None
-        if drive.released:
+        drive = self.drive
+        if drive is None or drive.released:
             return
+        # the drive's traction at the road under the front wheels touching it (model.Drive)
         left, right = wf[0] > 0.0, wf[1] > 0.0
         if drive.release_on_front_drop and not (left and right):
             drive.released = True
             return
-        if not (left or right):
-            return
-        share, R, r = drive.force_n / (left + right), base.R, self.wheel_radius
-        for i, touching in enumerate((left, right)):
-            if touching:  # at = base.point(wheel centre) - (0, 0, r), as r = at - cm
-                x, y, z = self.wheel_local[i]
-                acc.add_at(
-                    share,
-                    0.0,
-                    0.0,
-                    R[0] * x + R[1] * y + R[2] * z,
-                    R[3] * x + R[4] * y + R[5] * z,
-                    R[6] * x + R[7] * y + R[8] * z - r,
-                )
+        if left or right:
+            share = drive.force_n / (left + right)
+            for i, touching in enumerate((left, right)):
+                if touching:  # at = wheel centre - (0, 0, r), as r = at - cm
+                    ox, oy, oz = offsets[i]
+                    acc.add_at(share, 0.0, 0.0, ox, oy, oz - r)
 
     def _ppd(self, base: BodyState, acc: Accumulator) -> None:
         """The pothole protection device: IMPACT contacts at its points (40 at 5 cm spacing).

@@ -90,16 +90,16 @@ class Profile:
                 best = z0 + (z1 - z0) * (x - x0) / (x1 - x0)
         return best
 
-    def _closest(self, cx: float, cz: float) -> tuple[float, float, float]:
-        """Closest profile point (qx, qz) to (cx, cz) and its distance."""
-        # runs for every wheel every step: the best so far in locals, and the clamp of t to
-        # [0, 1] as conditionals (what max(0.0, min(1.0, t)) returns, NaN included), no calls
-        best_x = best_z = 0.0
-        best_d = math.inf
+    def _near(self, cx: float, cz: float, bound: float) -> list[tuple[float, float, float]]:
+        """Per segment, its closest point (qx, qz) to (cx, cz) and the distance d, where d <
+        bound; a vertex two segments share is listed once. Runs for every wheel every step: the
+        clamp of t to [0, 1] as conditionals (what max(0.0, min(1.0, t)) returns, NaN included),
+        no calls but hypot."""
+        found: list[tuple[float, float, float]] = []
         hypot = math.hypot
         for x0, z0, ex, ez, ll, lo, hi in self._seg:
-            if lo - cx >= best_d or cx - hi >= best_d:
-                continue  # farther in x alone than the best so far
+            if lo - cx >= bound or cx - hi >= bound:
+                continue  # farther in x alone than the bound
             if ll == 0:
                 t = 0.0
             else:
@@ -108,20 +108,22 @@ class Profile:
                 t = t if t > 0.0 else 0.0
             qx, qz = x0 + t * ex, z0 + t * ez
             d = hypot(cx - qx, cz - qz)
-            if d < best_d:
-                best_x, best_z, best_d = qx, qz, d
-        return best_x, best_z, best_d
+            if d >= bound:
+                continue
+            for fx, fz, _ in found:
+                if abs(fx - qx) < 1e-9 and abs(fz - qz) < 1e-9:
+                    break
+            else:
+                found.append((qx, qz, d))
+        return found
+
+    def _closest(self, cx: float, cz: float) -> tuple[float, float, float]:
+        """Closest profile point (qx, qz) to (cx, cz) and its distance."""
+        return min(self._near(cx, cz, math.inf), key=lambda q: q[2])
 
     def wheel_contact(self, c: Vec, axle: Vec, r: float) -> tuple[float, Vec, Vec]:
-        y_range = self.y_range  # not self._applies(c[1]), without the call
-        if y_range is not None and not y_range[0] <= c[1] <= y_range[1]:
-            pen = r - c[2]
-            return (pen, (0.0, 0.0, 1.0), (c[0], c[1], 0.0)) if pen > 0 else NO_CONTACT
-        qx, qz, d = self._closest(c[0], c[2])
-        if d >= r or d < 1e-12:
-            return NO_CONTACT
-        n = ((c[0] - qx) / d, 0.0, (c[2] - qz) / d)
-        return (r - d, n, (qx, c[1], qz))
+        """The deepest of `wheel_contacts`."""
+        return max(self.wheel_contacts(c, axle, r), key=lambda k: k[0], default=NO_CONTACT)
 
     def wheel_contacts(self, c: Vec, axle: Vec, r: float) -> tuple[tuple[float, Vec, Vec], ...]:
         """Every profile feature the disc touches: per segment its closest point closer than r,
@@ -129,32 +131,16 @@ class Profile:
         held by the road and the edge together, as ADAMS's separate wheel-road and wheel-curb
         contacts (Table 5, ids 1 and 2) hold it; with the closest point alone the road contact
         vanished whenever the edge penetrated deeper than the tyre's static deflection."""
-        y_range = self.y_range
+        y_range = self.y_range  # not self._applies(c[1]), without the call
         cx, cy, cz = c
         if y_range is not None and not y_range[0] <= cy <= y_range[1]:
             pen = r - cz
             return ((pen, (0.0, 0.0, 1.0), (cx, cy, 0.0)),) if pen > 0 else ()
-        found: list[tuple[float, Vec, Vec]] = []  # built in place: this runs per wheel per step
-        hypot = math.hypot
-        for x0, z0, ex, ez, ll, lo, hi in self._seg:
-            if lo - cx >= r or cx - hi >= r:
-                continue
-            if ll == 0:
-                t = 0.0
-            else:
-                t = ((cx - x0) * ex + (cz - z0) * ez) / ll
-                t = t if t < 1.0 else 1.0
-                t = t if t > 0.0 else 0.0
-            qx, qz = x0 + t * ex, z0 + t * ez
-            d = hypot(cx - qx, cz - qz)
-            if d >= r or d < 1e-12:
-                continue
-            for _pen, _n, (fx, _fy, fz) in found:
-                if abs(fx - qx) < 1e-9 and abs(fz - qz) < 1e-9:
-                    break
-            else:
-                found.append((r - d, ((cx - qx) / d, 0.0, (cz - qz) / d), (qx, cy, qz)))
-        return tuple(found)
+        out = []  # a loop, not a generator: this runs per wheel per step
+        for qx, qz, d in self._near(cx, cz, r):
+            if d >= 1e-12:
+                out.append((r - d, ((cx - qx) / d, 0.0, (cz - qz) / d), (qx, cy, qz)))
+        return tuple(out)
 
     def point_contact(self, p: Vec) -> tuple[float, Vec, Vec]:
         """A point touching the profile; a point over a hole has nothing under it until it

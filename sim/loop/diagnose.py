@@ -31,7 +31,7 @@ from sim.loop import fitting
 from sim.loop.dataset import Dataset
 from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext
 from sim.loop.residual import band, effective_samples, lowpass, response_metrics
-from sim.loop.simulate import ResponseSimulator, SimulatorCache
+from sim.loop.simulate import ResponseSimulator, SimulatedResponse, SimulatorCache
 from sim.params import LiftParams
 from sim.provenance import provenance
 
@@ -173,12 +173,7 @@ class ResponseProblem:
                     elements += effect.elements(self.values_of(effect, values), context)
             out = sim.run(elements)
             self.simulations += 1
-            # low-passed at the simulation's own rate before it is sampled on the record's grid,
-            # as a real accelerometer's anti-alias filter does: point-sampling the impact's
-            # content above the Nyquist rate folds it into the fitted band
-            fs_model = 1.0 / float(np.median(np.diff(out.t_s)))
-            accel = lowpass(out.accel_m_per_s2, fs_model) if out.success else out.accel_m_per_s2
-            self._raw[key] = (out.t_s, accel, out.success, out.message)
+            self._raw[key] = (out.t_s, _anti_aliased(out), out.success, out.message)
         return self._raw[key]
 
     def predict(self, recal: tuple[float, ...], effects: Effects) -> Prediction:
@@ -223,13 +218,19 @@ class ResponseProblem:
             finally:
                 fine.close()
             self.simulations += 1
-            fs_model = 1.0 / float(np.median(np.diff(out.t_s)))
-            accel = lowpass(out.accel_m_per_s2, fs_model)
             coarse = self.predict(recal, ()).accel
-            self._numerical[key] = (self._on_grid(out.t_s, accel, self.shift_s) - coarse) * (
-                self.weights
-            )
+            fine_grid = self._on_grid(out.t_s, _anti_aliased(out), self.shift_s)
+            self._numerical[key] = (fine_grid - coarse) * self.weights
         return self._numerical[key]
+
+    def aligned_residual(self, recal: tuple[float, ...], effects: Effects) -> np.ndarray:
+        """The fitted blocks' residual with the trigger offset profiled out (re-aligned for
+        these parameters): every fit's objective. Held at the nominal model's offset, the tyre
+        stiffness went to mimic the timing (1.017 for a true 0.984 on a clean record, and a
+        mass offset was then "found")."""
+        self.align(recal, effects)
+        pred = self.predict(recal, effects)
+        return self.residual(pred.accel, self.fit_mask) if pred.success else _failed(self)
 
     # ------------------------------------------------------------------ residuals
     def bias(self, pred: np.ndarray) -> np.ndarray:
@@ -278,13 +279,7 @@ def recalibrate(
     high = np.array([hi for _n, _p, _lo, hi in RECALIBRATION])
 
     def fun(x: np.ndarray) -> np.ndarray:
-        # the trigger offset is profiled out (re-aligned for every candidate): with it held at
-        # the nominal model's, the tyre stiffness went to mimic the timing (1.017 for a true
-        # 0.984 on a clean record, and a mass offset was then "found")
-        recal = tuple(float(v) for v in x)
-        problem.align(recal, effects)
-        pred = problem.predict(recal, effects)
-        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+        return problem.aligned_residual(tuple(float(v) for v in x), effects)
 
     start = np.ones(len(low))
     start[0] = _stiffness_start(problem, effects, low[0], high[0])
@@ -320,6 +315,15 @@ def _stiffness_start(problem: ResponseProblem, effects: Effects, low: float, hig
         if cost < best_cost:
             best, best_cost = factor, cost
     return best
+
+
+def _anti_aliased(out: SimulatedResponse) -> np.ndarray:
+    """A simulated record's specific force low-passed at the simulation's own rate, before it is
+    sampled on the record's grid, as a real accelerometer's anti-alias filter does:
+    point-sampling the impact's content above the Nyquist rate folds it into the fitted band."""
+    if not out.success:
+        return out.accel_m_per_s2
+    return lowpass(out.accel_m_per_s2, 1.0 / float(np.median(np.diff(out.t_s))))
 
 
 def _failed(problem: ResponseProblem) -> np.ndarray:
@@ -395,10 +399,7 @@ def _fit_effect(
     high = np.array([p.high for p in plist])
 
     def fun(x: np.ndarray) -> np.ndarray:
-        trial = (*effects, (name, tuple(float(v) for v in x)))
-        problem.align(recal, trial)  # the trigger offset profiled out, as in recalibration
-        pred = problem.predict(recal, trial)
-        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+        return problem.aligned_residual(recal, (*effects, (name, tuple(float(v) for v in x))))
 
     x0 = np.array(start, float)
     # a start at the null value has no gradient for dead-zone-like laws: start at the probe
@@ -514,10 +515,7 @@ def joint_fit(
         return tuple(float(v) for v in x[:nrec]), tuple(out)
 
     def fun(x: np.ndarray) -> np.ndarray:
-        rec, eff = unpack(x)
-        problem.align(rec, eff)  # the trigger offset profiled out
-        pred = problem.predict(rec, eff)
-        return problem.residual(pred.accel, problem.fit_mask) if pred.success else _failed(problem)
+        return problem.aligned_residual(*unpack(x))
 
     x0 = np.array([*factors, *(v for _n, vals in effects for v in vals)])
     fit = fitting.bounded_fit(
