@@ -8,13 +8,17 @@
 3. Screen: every candidate is simulated once at its probe size; the residual it predicts
    (probe minus baseline) is scaled to best explain the residual (a first-order reduced model of
    the full model); the score is the fraction of the residual SSE it explains.
-4. Fit the best two with the full model (bounded least squares), and accept the best only if
+4. Fit the best SHORTLIST (three) with the full model (bounded least squares); a fitted
+   candidate's score becomes the fraction of the fitted blocks' SSE its full fit explains.
+   The best of them is accepted only if
    (a) the information criterion (BIC on the effective sample size) improves by more than
    ACCEPT_DELTA_IC, (b) the held-out error falls with a 95 % interval above zero, and (c) a size
    parameter's 95 % interval excludes its null value and every estimate is plausible.
 5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
 
 Data are split in alternating 0.5 s blocks: even blocks are fitted, odd blocks are held out.
+The report lists the candidates selected first, then those that passed every check, then the
+other fitted ones, then the screened-only ones, by score within each.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ UNEXPLAINED_NRMSE = (
     0.20  # above the model's own 1 ms vs 0.5 ms waveform difference (0.16, docs/loop.md)
 )
 MAX_EFFECTS = 2
-SHORTLIST = 2
+SHORTLIST = 3
 MIN_SCORE = 0.03
 MIN_HELDOUT_IMPROVEMENT = 0.10  # lower 95 % bound of the held-out SSE reduction to accept
 # an effect's held-out signature (its fit minus the model without it) must be this many times the
@@ -465,6 +469,10 @@ def fit_candidate(
         p.name: [float(a), float(b)] for p, (a, b) in zip(plist, fit.intervals, strict=True)
     }
     candidate.delta_ic = float(delta_ic)
+    # the score from the full-model fit (the screening's first-order estimate is replaced): the
+    # fraction of the fitted blocks' residual SSE it explains, on the same baseline
+    sse0 = float(r0 @ r0)
+    candidate.score = max(0.0, 1.0 - float(r1 @ r1) / sse0) if sse0 > 0 else 0.0
     candidate.heldout = held
     candidate.checks = {
         "information_criterion_improves": bool(delta_ic < ACCEPT_DELTA_IC),
@@ -557,6 +565,14 @@ def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, 
         return _diagnose(problem, started)
     finally:
         problem.close()
+
+
+def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float]:
+    """The report's order: selected effects first, then candidates that passed every check,
+    then the other fitted ones, then the screened-only; by score within each."""
+    accepted = c.fitted and bool(c.checks) and all(c.checks.values())
+    chosen = any(c.effect == s.effect for s in selected)
+    return (not chosen, not accepted, not c.fitted, -c.score)
 
 
 def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
@@ -662,7 +678,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                 "parameters": c.parameters,
                 "intervals": c.intervals,
             }
-            for c in sorted(first.values(), key=lambda c: -c.score)
+            for c in sorted(first.values(), key=lambda c: _rank(c, selected))
         ],
         "selected": [
             {"effect": c.effect, "parameters": c.parameters, "intervals": c.intervals}

@@ -30,12 +30,9 @@ def test_curb_pitch_frequency_in_measured_range(curb):
     assert 1.08 <= curb.metrics["pitch_frequency_hz"] <= 1.25
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open: 7.66 Hz vs 4-7 Hz at L = 1.54 m, the pin length the driven curb test's pitch "
-    "frequency needs (the mode mixes the actuator with the base connections, docs/model.md)",
-)
 def test_curb_vertical_content_between_4_and_7_hz(curb):
+    """Calibrated (the actuator's lever, docs/model.md calibration 3), as the thesis calibrated
+    its actuator on this bouncing response; the test keeps it there."""
     assert 4.0 <= curb.metrics["vertical_frequency_hz"] <= 7.0
 
 
