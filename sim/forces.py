@@ -38,7 +38,13 @@ def impact_normal_force(
     """
     if penetration <= 0.0:
         return 0.0
-    c = step_cubic(penetration, 0.0, 0.0, d, cmax)
+    # step_cubic(penetration, 0.0, 0.0, d, cmax) written out (this runs ~8 times a step); the
+    # same operations, so the same bits
+    if penetration >= d:
+        c = cmax
+    else:
+        s = (penetration - 0.0) / (d - 0.0)
+        c = 0.0 + (cmax - 0.0) * s * s * (3.0 - 2.0 * s)
     if dt_over_mass:
         c = c / (1.0 + c * dt_over_mass)
     force = k * penetration**e + c * penetration_rate
@@ -56,9 +62,15 @@ def friction_coefficient(
     from -vs to +vs, so at small slip it acts as a viscous damper of slope 1.5 mu_s / vs (a STEP
     from 0 at rest to mu_s at vs would have zero slope there and let small slips go unresisted).
     """
-    if slip_speed < v_stiction:
-        return step_cubic(slip_speed, -v_stiction, -mu_static, v_stiction, mu_static)
-    return step_cubic(slip_speed, v_stiction, mu_static, v_transition, mu_dynamic)
+    # the two step_cubic calls written out (this runs ~10 times a step), the same operations
+    if slip_speed < v_stiction:  # slip_speed >= 0 > -v_stiction: inside the cubic
+        x0, h0 = -v_stiction, -mu_static
+        s = (slip_speed - x0) / (v_stiction - x0)
+        return h0 + (mu_static - h0) * s * s * (3.0 - 2.0 * s)
+    if slip_speed >= v_transition:
+        return mu_dynamic
+    s = (slip_speed - v_stiction) / (v_transition - v_stiction)
+    return mu_static + (mu_dynamic - mu_static) * s * s * (3.0 - 2.0 * s)
 
 
 def friction_force_2d(

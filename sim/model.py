@@ -710,19 +710,30 @@ class LiftModel:
         f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
         for effect in self.effects:
             f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
+        # positional (see RawBullet): targetPosition, targetVelocity, force, positionGain,
+        # velocityGain, maxVelocity at pybullet's defaults but the force, which TORQUE_CONTROL
+        # alone reads; 0.4-0.7 us a step less than the keywords
         p.setJointMotorControl2(
-            self.scissor_id, self.boom_joint, TORQUE_CONTROL, force=f_act, physicsClientId=cid
+            self.scissor_id, self.boom_joint, TORQUE_CONTROL, 0.0, 0.0, f_act, 0.1, 1.0, -1.0, cid
         )
 
-        for body, link, acc, cm in (
-            (self.base_id, -1, acc_base, base.c),
-            (self.scissor_id, -1, acc_inner1, inner1.c),
-            (self.scissor_id, self.i_outer1, acc_o1, outer1.c),
-            (self.scissor_id, self.i_outer4, acc_o4, outer4.c),
-            (self.scissor_id, self.i_platform, acc_pl, plat.c),
-        ):
-            p.applyExternalForce(body, link, (acc.fx, acc.fy, acc.fz), cm, WORLD_FRAME, cid)
-            p.applyExternalTorque(body, link, (acc.tx, acc.ty, acc.tz), WORLD_FRAME, cid)
+        # the five bodies' wrenches, written out rather than looped over a tuple of tuples
+        force, torque, sid = p.applyExternalForce, p.applyExternalTorque, self.scissor_id
+        a = acc_base
+        force(self.base_id, -1, (a.fx, a.fy, a.fz), base.c, WORLD_FRAME, cid)
+        torque(self.base_id, -1, (a.tx, a.ty, a.tz), WORLD_FRAME, cid)
+        a = acc_inner1
+        force(sid, -1, (a.fx, a.fy, a.fz), inner1.c, WORLD_FRAME, cid)
+        torque(sid, -1, (a.tx, a.ty, a.tz), WORLD_FRAME, cid)
+        a = acc_o1
+        force(sid, self.i_outer1, (a.fx, a.fy, a.fz), outer1.c, WORLD_FRAME, cid)
+        torque(sid, self.i_outer1, (a.tx, a.ty, a.tz), WORLD_FRAME, cid)
+        a = acc_o4
+        force(sid, self.i_outer4, (a.fx, a.fy, a.fz), outer4.c, WORLD_FRAME, cid)
+        torque(sid, self.i_outer4, (a.tx, a.ty, a.tz), WORLD_FRAME, cid)
+        a = acc_pl
+        force(sid, self.i_platform, (a.fx, a.fy, a.fz), plat.c, WORLD_FRAME, cid)
+        torque(sid, self.i_platform, (a.tx, a.ty, a.tz), WORLD_FRAME, cid)
 
         if self.record is not None:
             _, vs = plat.point(self.sensor_local)
