@@ -7,7 +7,9 @@
    within their bounds; a parameter error is not a missing effect.
 3. Screen: every candidate is simulated once at its probe size; the residual it predicts
    (probe minus baseline) is scaled to best explain the residual (a first-order reduced model of
-   the full model); the score is the fraction of the residual SSE it explains.
+   the full model); the score is the fraction of the residual SSE it explains. In the first
+   round the screen runs on the recalibrated and on the nominal model, and the higher score
+   counts (recalibration may have absorbed the effect).
 4. Fit the best SHORTLIST (three) with the full model (bounded least squares); a fitted
    candidate's score becomes the fraction of the fitted blocks' SSE its full fit explains.
    The best of them is accepted only if
@@ -567,6 +569,33 @@ def diagnose_response(dataset: Dataset, time_step_s: float = 1e-3) -> dict[str, 
         problem.close()
 
 
+def _screen_nominal_too(
+    problem: ResponseProblem,
+    screened: list[Candidate],
+    nominal_shift: float,
+    nominal_pred: Prediction,
+    exclude: set[str],
+) -> list[Candidate]:
+    """The first round's screen repeated on the nominal model; each candidate keeps the higher
+    of its two scores. Recalibration runs before any effect is known and can take an effect's
+    signature for a parameter error (a gap's softening for a lower stiffness): on that model
+    the effect then explains little and was never shortlisted (clearance seed 2, session 5:
+    screened fourth on factors 0.77 / 1.36). Its fits run on both models anyway
+    (fit_candidate)."""
+    shift = problem.shift_s
+    problem.shift_s = nominal_shift
+    base = nominal_pred.accel
+    metrics = response_metrics(problem.meas - problem.bias(base), base, problem.fs)
+    on_nominal = {c.effect: c for c in screen(problem, NOMINAL, (), base, metrics, exclude)}
+    problem.shift_s = shift
+    merged = []
+    for c in screened:
+        n = on_nominal.pop(c.effect, None)
+        merged.append(n if n is not None and n.score > c.score else c)
+    merged += on_nominal.values()  # a signature seen on the nominal model only
+    return sorted(merged, key=lambda c: -c.score)
+
+
 def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float]:
     """The report's order: selected effects first, then candidates that passed every check,
     then the other fitted ones, then the screened-only; by score within each."""
@@ -576,7 +605,7 @@ def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float
 
 
 def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
-    problem.align(NOMINAL, ())
+    nominal_shift = problem.align(NOMINAL, ())
     nominal_pred = problem.predict(NOMINAL, ())
     if not nominal_pred.success:
         raise RuntimeError(f"baseline simulation failed: {nominal_pred.message}")
@@ -593,9 +622,10 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     for _round in range(MAX_EFFECTS):
         if selected and problem.error(current, problem.fit_mask) <= UNEXPLAINED_NRMSE:
             break  # what is left is within the model's own numerical discrepancy
-        screened = screen(
-            problem, factors, effects, current, current_metrics, {c.effect for c in selected}
-        )
+        exclude = {c.effect for c in selected}
+        screened = screen(problem, factors, effects, current, current_metrics, exclude)
+        if not effects and factors != NOMINAL:
+            screened = _screen_nominal_too(problem, screened, nominal_shift, nominal_pred, exclude)
         shortlist = [c for c in screened if c.score >= MIN_SCORE][:SHORTLIST]
         fitted = []
         for cand in shortlist:

@@ -20,11 +20,13 @@ runner = CliRunner()
 TOP_KEYS = {"verdict", "baseline", "candidates", "selected", "after", "heldout"}
 
 
-def diagnose_synthetic(tmp: Path, effect: str, seed: int, *extra: str) -> tuple[dict, dict]:
+def diagnose_synthetic(
+    tmp: Path, effect: str, seed: int, *extra: str, duration: str = "5"
+) -> tuple[dict, dict]:
     out = tmp / f"{effect}_{seed}"
     made = runner.invoke(
         app, ["synth", "--test", "curb", "--effect", effect, "--seed", str(seed),
-              "--out", str(out), "--duration", "5", *extra],
+              "--out", str(out), "--duration", duration, *extra],
     )  # fmt: skip
     assert made.exit_code == 0, made.output
     dataset = Path(made.output.strip().splitlines()[-1])
@@ -74,6 +76,16 @@ def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict])
     # rounded gap and 1 ms in the fit: about -20 to -35 %, docs/loop.md); the 95 % interval is
     # statistical only and does not cover that bias, so it is not asserted to contain the truth
     assert 0.5 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.5 * true_gap
+
+
+def test_an_effect_absorbed_by_recalibration_is_still_fitted(tmp: Path):
+    """Clearance seed 2 as benchmarks/diagnosis.py makes it (6 s): recalibration takes the gap
+    for factors 0.77 / 1.36, on which the gap screened fourth and was never fitted, and Coulomb
+    friction was selected in its place (session 5). The first round now screens on the nominal
+    model as well (docs/loop.md, section 6)."""
+    report, _truth = diagnose_synthetic(tmp, "clearance", 2, duration="6")
+    assert [s["effect"] for s in report["selected"]] == ["clearance"]
+    assert report["candidates"][0]["effect"] == "clearance"
 
 
 def test_no_effect_is_invented_in_clean_data(tmp: Path):
