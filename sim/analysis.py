@@ -53,6 +53,10 @@ def dominant_frequency(x: np.ndarray, fs: float, band: tuple[float, float]) -> f
         a, b, c = np.log(spectrum[k - 1 : k + 2] + 1e-300)
         denom = a - 2 * b + c
         shift = 0.5 * (a - c) / denom if denom != 0 else 0.0
+        # the vertex of the parabola through a local maximum lies within half a bin; at a band
+        # edge the middle point need not be the largest, and the vertex can land far outside
+        # the band (a diagnosis read 60+ Hz in a 0.2-3 Hz band and crashed, session 5)
+        shift = min(max(shift, -0.5), 0.5)
         return float(freqs[k] + shift * (freqs[1] - freqs[0]))
     return float(freqs[k])
 

@@ -76,7 +76,7 @@ def envelope_trend(y: np.ndarray, fs: float, frequency_hz: float) -> dict[str, f
         "frequency_large_amplitude_hz": math.nan,
         "frequency_small_amplitude_hz": math.nan,
     }
-    if not math.isfinite(frequency_hz) or frequency_hz <= 0:
+    if not math.isfinite(frequency_hz) or frequency_hz <= 0 or 1.6 * frequency_hz >= fs / 2:
         return nan
     yb = analysis.bandpass(y, fs, (0.6 * frequency_hz, 1.6 * frequency_hz))
     analytic = signal.hilbert(yb)

@@ -34,6 +34,20 @@ def test_dominant_frequency_respects_band():
     assert analysis.dominant_frequency(x, fs, (3, 10)) == pytest.approx(5.5, rel=0.02)
 
 
+@pytest.mark.parametrize("band", [(0.2, 3.0), (3.0, 12.0)])
+def test_dominant_frequency_stays_in_its_band_when_the_peak_lies_outside(band):
+    """The in-band maximum is then at the band's edge, not a local peak; the parabolic
+    refinement must not carry it out of the band (a diagnosis crashed on 60+ Hz)."""
+    fs = 200.0
+    t = np.arange(0, 6, 1 / fs)
+    rng = np.random.default_rng(0)
+    for f in (0.1, 20.0, 45.0):
+        x = np.sin(2 * np.pi * f * t) + 1e-6 * rng.standard_normal(len(t))
+        found = analysis.dominant_frequency(x, fs, band)
+        df = fs / (1 << int(math.ceil(math.log2(len(t) * 8))))
+        assert band[0] - df <= found <= band[1] + df
+
+
 def test_accelerometer_specific_force_in_sensor_axes():
     t = np.linspace(0, 1, 101)
     g = np.array([0.0, 0.0, -9.81])
