@@ -200,14 +200,17 @@ RATIOS = (0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
     ],
 )
 def test_fall_arrest_lift_falls_as_the_structure_stiffens(drop_height_m: float) -> None:
-    """Thesis Fig. 22 (issue 3 done-when 2): the rear-wheel lift falls with SR, the higher drop
-    lifts more at every SR, and nothing tips."""
-    lifts = [threshold("fall-arrest", r, drop_height_m=drop_height_m) for r in RATIOS]
-    assert not any(r["details"]["tipped"] for r in lifts)
-    mm = [r["threshold"] for r in lifts]
-    lower = [threshold("fall-arrest", r, drop_height_m=1.83)["threshold"] for r in RATIOS]
-    assert all(a >= b for a, b in zip(mm, lower, strict=True))
+    """Thesis Fig. 22 (issue 3 done-when 2): the rear-wheel lift falls with SR."""
+    mm = [threshold("fall-arrest", r, drop_height_m=drop_height_m)["threshold"] for r in RATIOS]
     assert all(a > b for a, b in zip(mm[:-1], mm[1:], strict=True)), mm
+
+
+def test_fall_arrest_higher_drop_lifts_more_at_every_ratio_and_nothing_tips() -> None:
+    """Issue 3 done-when 2, outside the strict xfail above so that it is asserted."""
+    low = [threshold("fall-arrest", r, drop_height_m=1.83) for r in RATIOS]
+    high = [threshold("fall-arrest", r, drop_height_m=3.35) for r in RATIOS]
+    assert not any(r["details"]["tipped"] for r in low + high)
+    assert all(h["threshold"] > lo["threshold"] for h, lo in zip(high, low, strict=True))
 
 
 def test_fall_arrest_accepts_a_user_force_csv() -> None:
