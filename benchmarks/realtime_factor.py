@@ -1,8 +1,13 @@
 """Real-time factor of the curb response at the chosen time step, on one core.
 
     .venv/bin/python benchmarks/realtime_factor.py [--dt 1e-3] [--seconds 8] [--test pothole]
+    .venv/bin/python benchmarks/realtime_factor.py --python    # the force elements in Python
     .venv/bin/python benchmarks/realtime_factor.py --profile     # where the us/step go
     .venv/bin/python benchmarks/realtime_factor.py --cprofile    # cProfile of the step loop
+
+The step loop's force elements run in C (sim/_kernel.c) when it is built, else in Python; the
+two give the same bits (tests/sim/test_kernel.py). `--python` measures the Python path (it sets
+SCISSORLIFT_PURE_PYTHON=1), for the comparison.
 
 Prints simulated seconds per CPU second of the step loop alone (after settling; CPU time, so
 other load on the machine does not distort it), and a breakdown: time in pybullet's
@@ -18,12 +23,13 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import pstats
 import time
 from collections.abc import Callable
 from typing import Any
 
-from sim.model import LiftModel
+from sim.model import LiftModel, kernel_available
 from sim.params import LiftParams
 from sim.validation import build_test
 
@@ -81,6 +87,14 @@ def profile(model: LiftModel, steps: int) -> None:
     for name in HELPERS:
         if hasattr(model, name):
             setattr(model, name, timers.wrap(getattr(model, name), name))
+    if model._kernel is not None:  # the C kernel's one call per step, through a timed proxy
+        kernel = model._kernel
+
+        class Proxy:
+            forces = staticmethod(timers.wrap(kernel.forces, "C kernel forces()"))
+            set_ppd = staticmethod(kernel.set_ppd)
+
+        model._kernel = Proxy()  # type: ignore[assignment]
     step = timers.wrap(model.step, "step()")
     for _ in range(steps):
         step()
@@ -94,6 +108,8 @@ def profile(model: LiftModel, steps: int) -> None:
     us = 1e6 / steps
     print(f"profile of step() over {steps} steps, us/step (perf_counter, timers included)")
     for name, t in sorted(totals.items(), key=lambda kv: -kv[1]):
+        if t == 0.0:
+            continue  # a helper the C kernel replaced
         print(f"  {name:40s} {t * us:7.1f}")
     print(f"  {'rest of step()':40s} {(total - timers.top_level) * us:7.1f}")
     print(f"  {'step() total':40s} {total * us:7.1f}")
@@ -120,7 +136,14 @@ def main() -> None:
     ap.add_argument("--test", choices=("curb", "pothole"), default="curb")
     ap.add_argument("--profile", action="store_true", help="time each part of step()")
     ap.add_argument("--cprofile", action="store_true", help="cProfile the step loop")
+    ap.add_argument("--python", action="store_true", help="force elements in Python, not C")
     args = ap.parse_args()
+    if args.python:
+        os.environ["SCISSORLIFT_PURE_PYTHON"] = "1"
+    path = "C (sim/_kernel.c)" if kernel_available() else "Python"
+    if not args.python and not kernel_available():
+        path += " -- the C kernel is not built: `pip install -e .` builds it"
+    print(f"force elements       {path}")
     model, setup = build(args)
     steps = int(args.seconds / args.dt)
     if args.profile:
@@ -154,7 +177,7 @@ def main() -> None:
     print(f"assemble + settle    {setup:.2f} s wall")
     print(f"step loop            {cpu:.2f} s CPU ({elapsed:.2f} s wall), {per_step:.1f} us/step")
     print(f"  stepSimulation     {engine / steps * 1e6:.1f} us/step")
-    print(f"  python forces      {(wall - engine) / steps * 1e6:.1f} us/step")
+    print(f"  the rest (forces)  {(wall - engine) / steps * 1e6:.1f} us/step")
     print(f"real-time factor     {args.seconds / wall:.1f}  (goal >= 10)")
     print(f"machine reference    {machine_reference_ms():.0f} ms CPU per 1e6 Python float adds")
 

@@ -35,6 +35,17 @@ from sim import terrain as terrain_mod
 from sim.geometry import Kinematics, rot_y
 from sim.params import LiftParams, check_time_step
 
+try:  # the force elements in C (sim/_kernel.c), bit-identical to the Python methods below
+    import sim._kernel as _kernel
+except ImportError:  # pragma: no cover - built by `pip install -e .`; Python is the fallback
+    _kernel = None  # type: ignore[assignment]
+
+
+def kernel_available() -> bool:
+    """True when the C force kernel is built and not switched off (SCISSORLIFT_PURE_PYTHON=1)."""
+    return _kernel is not None and os.environ.get("SCISSORLIFT_PURE_PYTHON", "0") != "1"
+
+
 Vec = tuple[float, float, float]
 SCISSOR_LINKS = (
     # name, parent, joint pivot key, joint type. The tree runs through the actuator so that the
@@ -350,6 +361,9 @@ class LiftModel:
             min((z for _, _, z in points), default=0.0),
             max((z for _, _, z in points), default=0.0),
         )
+        kernel = getattr(self, "_kernel", None)
+        if kernel is not None:
+            kernel.set_ppd(self._ppd_points, self._ppd_extent)
 
     # ------------------------------------------------------------------ construction
     def _pivots(self, theta: float) -> dict[str, tuple[float, float]]:
@@ -651,6 +665,63 @@ class LiftModel:
         self.dtm_roller4 = self.dt / self.m_roller4
         self.friction_stop = min(self.m_wheel[0], self.m_wheel[1]) / self.dt
         self.roller_stop = min(self.m_roller1, self.m_roller4) / self.dt
+        self._kernel = _kernel.Kernel(self._kernel_config()) if kernel_available() else None
+        if self._kernel is not None:
+            self._kernel.set_ppd(self._ppd_points, self._ppd_extent)
+
+    def _kernel_config(self) -> dict[str, Any]:
+        """The constants of the force elements, for the C kernel (sim/_kernel.c)."""
+
+        def law(c: Any) -> tuple[float, ...]:
+            return (c.k, c.exponent, c.cmax, c.depth, c.mu_static, c.mu_dynamic)
+
+        road = self.road
+        if isinstance(road, terrain_mod.Plane):
+            road_cfg: tuple[Any, ...] = ("plane", road.normal, road.max_height)
+        else:
+            road_cfg = (
+                "profile",
+                road._seg,
+                [(x0, z0, x1, z1) for (x0, z0), (x1, z1) in road.segments],
+                road.points[0][1],
+                road.y_range,
+                road.max_height,
+            )
+        # _stick_friction's damping, computed as it does
+        c = 2.0 * 0.7 * math.sqrt(self.stick_k * self.m_wheel[0]) if self.m_wheel else 0.0
+        return {
+            "wheel_law": law(self.wheel_law),
+            "ppd_law": law(self.ppd_law),
+            "roller_base_law": law(self.roller_base_law),
+            "roller_platform_law": law(self.roller_platform_law),
+            "wheel_radius": self.wheel_radius,
+            "wheel_local": self.wheel_local,
+            "dtm_wheel": self.dtm_wheel,
+            "dtm_roller1": self.dtm_roller1,
+            "dtm_roller4": self.dtm_roller4,
+            "friction_stop": self.friction_stop,
+            "roller_stop": self.roller_stop,
+            "v_stiction": self.v_stiction,
+            "v_transition": self.v_transition,
+            "stick_k": self.stick_k,
+            "stick_c_eff": c / (1.0 + c * self.dtm_wheel),
+            "bushing_k": tuple(self.bushing_k),
+            "bushing_c": tuple(self.bushing_c),
+            "bushing_c_implicit": tuple(self.bushing_c_implicit),
+            "bushing_inner1": self.bushing_inner1,
+            "bushing_base": self.bushing_base,
+            "roller_radius": self.roller_radius,
+            "roller1_local": self.roller1_local,
+            "track_z_base": self.track_z_base,
+            "holddown_z_base": self.holddown_z_base,
+            "roller4_local": self.roller4_local,
+            "underside_z_platform": self.underside_z_platform,
+            "platform_pin_local": self.platform_pin_local,
+            "stop_z_base": self.stop_z_base,
+            "stop_k": self.stop_k,
+            "stop_c": self.stop_c,
+            "road": road_cfg,
+        }
 
     def effective_masses(self) -> dict[str, float]:
         return {
@@ -680,6 +751,89 @@ class LiftModel:
 
     # ------------------------------------------------------------------ one step
     def step(self) -> None:
+        """One time step: the force elements (in C when the kernel is built, else the Python
+        methods below; the same bits either way), the actuator, the external loads and
+        effects, then stepSimulation."""
+        kernel = self._kernel
+        if kernel is None:
+            self._step_python()
+            return
+        p, cid = self.raw, self.raw.client
+        m = _matrix_from_quaternion
+        bid, sid = self.base_id, self.scissor_id
+        bc, bq = p.getBasePositionAndOrientation(bid, cid)
+        bv, bw = p.getBaseVelocity(bid, cid)
+        ic, iq = p.getBasePositionAndOrientation(sid, cid)
+        iv, iw = p.getBaseVelocity(sid, cid)
+        s1, s4, sp = p.getLinkStates(sid, self.link_triplet, 1, 1, cid)
+        bR, pR = m(bq), m(sp[1])
+        drive = self.drive
+        if drive is None or drive.released:
+            mode, f_drive = 0, 0.0
+        else:
+            mode, f_drive = (2 if drive.release_on_front_drop else 1), drive.force_n
+        (fb, tb), (fi, ti), (f1, t1), (f4, t4), (fp, tp), released = kernel.forces(
+            bc, bR, bv, bw,
+            ic, m(iq), iv, iw,
+            s1[0], m(s1[1]), s1[6], s1[7],
+            s4[0], m(s4[1]), s4[6], s4[7],
+            sp[0], pR, sp[6], sp[7],
+            self.stick_anchor, self.last_wheel_forces, mode, f_drive,
+        )  # fmt: skip
+        if released:
+            drive.released = True  # type: ignore[union-attr]
+        ext = (0.0, 0.0, 0.0)
+        record = self.record
+        if self.external_loads or self.effects:
+            plat = BodyState(sp[0], pR, sp[6], sp[7], sp[1])
+            acc_b, acc_p = Accumulator(), Accumulator()
+            (acc_b.fx, acc_b.fy, acc_b.fz), (acc_b.tx, acc_b.ty, acc_b.tz) = fb, tb
+            (acc_p.fx, acc_p.fy, acc_p.fz), (acc_p.tx, acc_p.ty, acc_p.tz) = fp, tp
+            for load in self.external_loads:
+                f = load.force_world(self.t)
+                at, _ = plat.point(load.point_on_platform_m)
+                acc_p.add(f, at, plat.c)
+                ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
+            if self.effects:
+                base = BodyState(bc, bR, bv, bw, bq)
+                for effect in self.effects:
+                    effect.apply(self, base, plat, acc_b, acc_p)
+            fb, tb = (acc_b.fx, acc_b.fy, acc_b.fz), (acc_b.tx, acc_b.ty, acc_b.tz)
+            fp, tp = (acc_p.fx, acc_p.fy, acc_p.fz), (acc_p.tx, acc_p.ty, acc_p.tz)
+        self.last_ext_force = ext
+
+        joint = p.getJointState(sid, self.boom_joint, cid)
+        s, sdot = joint[0], joint[1]
+        self.piston += self.piston_rate * self.dt
+        f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
+        for effect in self.effects:
+            f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
+        p.setJointMotorControl2(
+            sid, self.boom_joint, TORQUE_CONTROL, 0.0, 0.0, f_act, 0.1, 1.0, -1.0, cid
+        )
+        force, torque = p.applyExternalForce, p.applyExternalTorque
+        force(bid, -1, fb, bc, WORLD_FRAME, cid)
+        torque(bid, -1, tb, WORLD_FRAME, cid)
+        force(sid, -1, fi, ic, WORLD_FRAME, cid)
+        torque(sid, -1, ti, WORLD_FRAME, cid)
+        force(sid, self.i_outer1, f1, s1[0], WORLD_FRAME, cid)
+        torque(sid, self.i_outer1, t1, WORLD_FRAME, cid)
+        force(sid, self.i_outer4, f4, s4[0], WORLD_FRAME, cid)
+        torque(sid, self.i_outer4, t4, WORLD_FRAME, cid)
+        force(sid, self.i_platform, fp, sp[0], WORLD_FRAME, cid)
+        torque(sid, self.i_platform, tp, WORLD_FRAME, cid)
+
+        if record is not None:
+            _, vs = BodyState(sp[0], pR, sp[6], sp[7], sp[1]).point(self.sensor_local)
+            record.rows.append(
+                (self.t, *sp[0], *sp[1], *vs, *self.last_wheel_forces, bc[0], bv[0], *ext)
+            )
+        p.stepSimulation(cid)
+        self.t += self.dt
+        self.steps_taken += 1
+
+    def _step_python(self) -> None:
+        """`step` with the force elements in Python (the reference the C kernel matches)."""
         p, cid = self.raw, self.raw.client
         base = self._base_state(self.base_id)
         inner1 = self._base_state(self.scissor_id)

@@ -31,7 +31,7 @@ def _walk(node: Any) -> list[Any]:
     for child in node.iterdir():
         if child.is_dir() and child.name != "__pycache__":
             out.extend(_walk(child))
-        elif child.name.endswith((".py", ".json", ".csv")):
+        elif child.name.endswith((".py", ".c", ".json", ".csv")):
             out.append(child)
     return out
 
