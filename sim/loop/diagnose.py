@@ -336,15 +336,24 @@ def _failed(problem: ResponseProblem) -> np.ndarray:
     return np.full(int(problem.fit_mask.sum()) * 3, 1e3)
 
 
-def _probe_values(effect: CandidateEffect, metrics: dict[str, Any]) -> list[float]:
-    values = []
+# the structural mode's screening frequencies, as fractions of the residual's peak: a mode
+# coupled to the platform rings above its own (uncoupled) frequency, 2.4-3.9 % above it on the
+# synthetic curb data of session 6, and a probe a few percent off drifts a cycle out of phase
+# over the record and explains nothing
+PEAK_FRACTIONS = (0.94, 0.97, 1.0)
+
+
+def _probe_values(effect: CandidateEffect, metrics: dict[str, Any]) -> list[list[float]]:
+    """The probe parameter vectors to screen an effect with (the best one is kept)."""
+    values: list[list[float]] = [[]]
     for p in effect.parameters_for("accelerometer"):
-        v = p.probe
+        options = [p.probe]
         if p.name == "frequency_hz":  # start a structural mode at the peak the model lacks
             peaks = metrics["accel_x"]["missing_peaks"]
             inside = [q["frequency_hz"] for q in peaks if p.low <= q["frequency_hz"] <= p.high]
-            v = inside[0] if inside else p.probe
-        values.append(v)
+            if inside:
+                options = [min(max(inside[0] * f, p.low), p.high) for f in PEAK_FRACTIONS]
+        values = [v + [o] for v in values for o in options]
     return values
 
 
@@ -364,31 +373,48 @@ def screen(
         if name in exclude or not effect.signature_present(metrics):
             continue
         plist = effect.parameters_for("accelerometer")
-        probe = _probe_values(effect, metrics)
-        pred = problem.predict(recal, (*effects, (name, tuple(probe))))
-        if not pred.success:
-            out.append(Candidate(name, 0.0, {p.name: v for p, v in zip(plist, probe, strict=True)}))
-            continue
-        # residual the effect predicts, as a direction: r(probe) = r0 - d
-        d = r0 - problem.residual(pred.accel, problem.fit_mask)
-        size = [i for i, p in enumerate(plist) if p.size][0]
-        p = plist[size]
-        lo_a, hi_a = sorted(
-            ((p.low - p.null) / (probe[size] - p.null), (p.high - p.null) / (probe[size] - p.null))
-        )
-        dd = float(np.dot(d, d))
-        alpha = float(np.clip(np.dot(r0, d) / dd, lo_a, hi_a)) if dd > 0 else 0.0
-        sse = float(np.dot(r0 - alpha * d, r0 - alpha * d))
-        start = list(probe)
-        start[size] = p.null + alpha * (probe[size] - p.null)
-        out.append(
-            Candidate(
-                name,
-                max(0.0, 1.0 - sse / sse0) if sse0 > 0 else 0.0,
-                {q.name: float(v) for q, v in zip(plist, start, strict=True)},
-            )
-        )
+        best: Candidate | None = None
+        for probe in _probe_values(effect, metrics):
+            cand = _screen_one(problem, recal, effects, name, plist, probe, r0, sse0)
+            if best is None or cand.score > best.score:
+                best = cand
+        if best is not None:
+            out.append(best)
     return sorted(out, key=lambda c: -c.score)
+
+
+def _screen_one(
+    problem: ResponseProblem,
+    recal: tuple[float, ...],
+    effects: Effects,
+    name: str,
+    plist: tuple[Any, ...],
+    probe: list[float],
+    r0: np.ndarray,
+    sse0: float,
+) -> Candidate:
+    """One probe's score: the residual the effect predicts there, as a direction d, scaled by
+    the least-squares factor within the size parameter's bounds."""
+    pred = problem.predict(recal, (*effects, (name, tuple(probe))))
+    if not pred.success:
+        return Candidate(name, 0.0, {p.name: v for p, v in zip(plist, probe, strict=True)})
+    # residual the effect predicts, as a direction: r(probe) = r0 - d
+    d = r0 - problem.residual(pred.accel, problem.fit_mask)
+    size = [i for i, p in enumerate(plist) if p.size][0]
+    p = plist[size]
+    lo_a, hi_a = sorted(
+        ((p.low - p.null) / (probe[size] - p.null), (p.high - p.null) / (probe[size] - p.null))
+    )
+    dd = float(np.dot(d, d))
+    alpha = float(np.clip(np.dot(r0, d) / dd, lo_a, hi_a)) if dd > 0 else 0.0
+    sse = float(np.dot(r0 - alpha * d, r0 - alpha * d))
+    start = list(probe)
+    start[size] = p.null + alpha * (probe[size] - p.null)
+    return Candidate(
+        name,
+        max(0.0, 1.0 - sse / sse0) if sse0 > 0 else 0.0,
+        {q.name: float(v) for q, v in zip(plist, start, strict=True)},
+    )
 
 
 def _fit_effect(

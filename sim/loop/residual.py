@@ -122,19 +122,34 @@ def modal(y: np.ndarray, fs: float, axis: str) -> dict[str, float]:
 
 
 def missing_peaks(residual: np.ndarray, model: np.ndarray, fs: float) -> list[dict[str, float]]:
-    """Peaks of the residual's spectrum (0.5-20 Hz) standing 4x above the model's own spectrum
-    and 10x above the residual's median level (its noise floor): content the model lacks."""
+    """Peaks of the residual's spectrum (0.5-20 Hz) that stand a decade above the valleys
+    around them, 4x above the model's own spectrum there and 10x above the residual's median
+    level (its noise floor): content the model lacks.
+
+    Prominence is judged on the log spectrum: a narrow mode the model lacks is often far weaker
+    than the residual of the dominant pitch mode (a 25 kg arm mode: 0.2 of its power, session 6),
+    and a prominence relative to the largest peak hid it. Each peak's frequency is then refined
+    on a zero-padded periodogram of the whole record (Welch's 0.25 Hz bins would start a lightly
+    damped mode's fit a few percent off, and its phase drifts a cycle over the record)."""
     nper = min(len(residual), int(4 * fs))
     f, p_res = signal.welch(residual, fs, nperseg=nper)
     _, p_mod = signal.welch(model - np.mean(model), fs, nperseg=nper)
     inside = (f >= 0.5) & (f <= BAND_HZ[1])
-    peaks, _ = signal.find_peaks(p_res * inside, prominence=0.3 * np.max(p_res[inside]))
     floor = float(np.median(p_res[inside]))
+    log_p = np.log10(np.maximum(p_res, 1e-300))
+    log_p = np.where(inside, log_p, np.min(log_p[inside]))
+    peaks, _ = signal.find_peaks(log_p, prominence=1.0)
+    n_fft = 16 * len(residual)
+    f_fine = np.fft.rfftfreq(n_fft, 1.0 / fs)
+    p_fine = np.abs(np.fft.rfft((residual - np.mean(residual)) * np.hanning(len(residual)), n_fft))
+    step = f[1] - f[0]
     out = []
     for k in peaks:
         ratio = p_res[k] / max(p_mod[k], 1e-30)
         if ratio > 4.0 and p_res[k] > 10.0 * floor:
-            out.append({"frequency_hz": float(f[k]), "residual_to_model_power_ratio": float(ratio)})
+            near = (f_fine >= f[k] - step) & (f_fine <= f[k] + step)
+            refined = float(f_fine[near][np.argmax(p_fine[near])])
+            out.append({"frequency_hz": refined, "residual_to_model_power_ratio": float(ratio)})
     return sorted(out, key=lambda d: -d["residual_to_model_power_ratio"])[:3]
 
 

@@ -65,6 +65,20 @@ def test_a_peak_the_model_lacks_is_found_at_its_frequency():
     assert missing_peaks(0.01 * rng.normal(size=len(t)), model, FS) == []
 
 
+def test_a_weak_peak_beside_a_large_pitch_residual_is_found_and_its_frequency_refined():
+    """A lightly damped arm mode carries a fraction of the power of a mistuned pitch mode's
+    residual; judged against the largest peak it was hidden (session 6, structural mode 0/4)."""
+    t = np.arange(0, 6, 1 / FS)
+    rng = np.random.default_rng(4)
+    model = np.exp(-0.2 * t) * np.sin(2 * math.pi * 1.1 * t)
+    pitch_error = np.exp(-0.2 * t) * np.sin(2 * math.pi * 1.05 * t) - model
+    arm = 0.05 * np.exp(-0.3 * t) * np.sin(2 * math.pi * 3.23 * t)
+    noise = 0.003 * rng.normal(size=len(t))
+    peaks = missing_peaks(pitch_error + arm + noise, model, FS)
+    assert [p["frequency_hz"] for p in peaks] == [pytest.approx(3.23, abs=0.03)]
+    assert missing_peaks(pitch_error + noise, model, FS) == []
+
+
 def test_a_pitched_sensor_reads_gravity_on_its_x_axis():
     g = np.array([[0.0, 0.0, 9.81]])
     pitched = rotate_sensor(g, 0.0, 0.02, 0.0)
