@@ -8,7 +8,12 @@ COPY workers workers
 COPY cli cli
 COPY migrations migrations
 COPY frontend frontend
-RUN pip install --no-cache-dir -e .
+# gcc builds the step loop's C force kernel (sim/_kernel.c); without it the extension is
+# skipped and the model runs its Python force methods, at half the speed
+RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev \
+    && pip install --no-cache-dir -e . \
+    && python -c "from sim.model import kernel_available; assert kernel_available()" \
+    && apt-get purge -y gcc libc6-dev && apt-get autoremove -y && rm -rf /var/lib/apt/lists/*
 USER nobody
 EXPOSE 8000
 CMD ["scissorlift", "serve", "--host", "0.0.0.0"]
