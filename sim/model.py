@@ -21,17 +21,15 @@ import contextlib
 import dataclasses
 import math
 import os
-import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from sim import forces
 from sim import terrain as terrain_mod
+from sim._bullet import BulletClient, fd_silenced, pybullet
 from sim.geometry import Kinematics, rot_y
 from sim.params import LiftParams, check_time_step
 
@@ -72,19 +70,9 @@ LOOP_CLOSURES = (  # Table 2 joint id, link a, link b, pivot key
 )
 
 
-@contextlib.contextmanager
-def _stdout_silenced() -> Iterator[None]:
+def _stdout_silenced() -> contextlib.AbstractContextManager[None]:
     """pybullet's C code prints 'argv[0]=' on fd 1 when it connects; keep stdout clean (JSON)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(devnull)
-        os.close(saved)
+    return fd_silenced(1)
 
 
 def quat_y(angle: float) -> tuple[float, float, float, float]:

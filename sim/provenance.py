@@ -38,7 +38,7 @@ def _walk(node: Any) -> list[Any]:
 
 @lru_cache(maxsize=1)
 def engine_version() -> str:
-    import pybullet
+    from sim._bullet import pybullet
 
     return f"pybullet {metadata.version('pybullet')} (API {pybullet.getAPIVersion()})"
 

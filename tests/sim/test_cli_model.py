@@ -60,3 +60,12 @@ def test_response_json_and_csv(tmp_path: Path):
         rows = list(csv.reader(fh))
     assert rows[0] == ["t_s", "accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2"]
     assert len(rows) > 700
+
+
+def test_a_command_prints_nothing_but_its_output():
+    """pybullet's banner ("pybullet build time: ...") and its connect message stay off the
+    terminal: a script reading stdout gets the JSON, and stderr carries only real messages."""
+    out = run("cg", "--height", "0.998", "--unloaded", "--json")
+    assert out.returncode == 0
+    assert out.stderr == ""
+    json.loads(out.stdout)
