@@ -653,6 +653,12 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         if not effects and factors != NOMINAL:
             screened = _screen_nominal_too(problem, screened, nominal_shift, nominal_pred, exclude)
         shortlist = [c for c in screened if c.score >= MIN_SCORE][:SHORTLIST]
+        # a sharp signature (the structural mode's missing peak) is fitted whatever its score:
+        # its linear screen mixes the mode's ringing with its added-mass shift of the pitch,
+        # which recalibration has already absorbed (session 6, seeds 6-8: scores 0.02)
+        shortlist += [
+            c for c in screened if LIBRARY[c.effect].sharp_signature and c not in shortlist
+        ]
         fitted = []
         for cand in shortlist:
             cand, after = fit_candidate(problem, factors, effects, cand, current)

@@ -50,6 +50,9 @@ class CandidateEffect:
     signature: ClassVar[str]
     parameters: ClassVar[tuple[Parameter, ...]]
     kind: ClassVar[str] = "elements"  # elements | params | sensor
+    # True when `signature_present` is a sharp test of its own (a spectral peak the model
+    # lacks): such a candidate is fitted whenever it shows, whatever its screening score
+    sharp_signature: ClassVar[bool] = False
     data_kinds: ClassVar[tuple[str, ...]] = ("accelerometer",)
 
     def parameters_for(self, data_kind: str) -> tuple[Parameter, ...]:
@@ -168,6 +171,7 @@ class StructuralModeEffect(CandidateEffect):
         "frequency; damping ratio 2%)"
     )
     signature = "a spectral peak in the longitudinal channel that the model lacks"
+    sharp_signature = True
     parameters = (
         Parameter("modal_mass_kg", 0.0, 150.0, 30.0, (1.0, 120.0)),
         Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False),
