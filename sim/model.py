@@ -772,16 +772,13 @@ class LiftModel:
             drive.released = True  # type: ignore[union-attr]
         ext = (0.0, 0.0, 0.0)
         record = self.record
+        plat = None
         if self.external_loads or self.effects:
             plat = BodyState(sp[0], pR, sp[6], sp[7], sp[1])
             acc_b, acc_p = Accumulator(), Accumulator()
             (acc_b.fx, acc_b.fy, acc_b.fz), (acc_b.tx, acc_b.ty, acc_b.tz) = fb, tb
             (acc_p.fx, acc_p.fy, acc_p.fz), (acc_p.tx, acc_p.ty, acc_p.tz) = fp, tp
-            for load in self.external_loads:
-                f = load.force_world(self.t)
-                at, _ = plat.point(load.point_on_platform_m)
-                acc_p.add(f, at, plat.c)
-                ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
+            ext = self._external_loads(plat, acc_p)
             if self.effects:
                 base = BodyState(bc, bR, bv, bw, bq)
                 for effect in self.effects:
@@ -790,15 +787,7 @@ class LiftModel:
             fp, tp = (acc_p.fx, acc_p.fy, acc_p.fz), (acc_p.tx, acc_p.ty, acc_p.tz)
         self.last_ext_force = ext
 
-        joint = p.getJointState(sid, self.boom_joint, cid)
-        s, sdot = joint[0], joint[1]
-        self.piston += self.piston_rate * self.dt
-        f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
-        for effect in self.effects:
-            f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
-        p.setJointMotorControl2(
-            sid, self.boom_joint, TORQUE_CONTROL, 0.0, 0.0, f_act, 0.1, 1.0, -1.0, cid
-        )
+        self._actuator()
         force, torque = p.applyExternalForce, p.applyExternalTorque
         force(bid, -1, fb, bc, WORLD_FRAME, cid)
         torque(bid, -1, tb, WORLD_FRAME, cid)
@@ -812,13 +801,41 @@ class LiftModel:
         torque(sid, self.i_platform, tp, WORLD_FRAME, cid)
 
         if record is not None:
-            _, vs = BodyState(sp[0], pR, sp[6], sp[7], sp[1]).point(self.sensor_local)
+            if plat is None:
+                plat = BodyState(sp[0], pR, sp[6], sp[7], sp[1])
+            _, vs = plat.point(self.sensor_local)
             record.rows.append(
                 (self.t, *sp[0], *sp[1], *vs, *self.last_wheel_forces, bc[0], bv[0], *ext)
             )
         p.stepSimulation(cid)
         self.t += self.dt
         self.steps_taken += 1
+
+    def _external_loads(self, plat: BodyState, acc_p: Accumulator) -> Vec:
+        """Add the external loads' forces to the platform; their sum (world, N)."""
+        ext = (0.0, 0.0, 0.0)
+        for load in self.external_loads:
+            f = load.force_world(self.t)
+            at, _ = plat.point(load.point_on_platform_m)
+            acc_p.add(f, at, plat.c)
+            ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
+        return ext
+
+    def _actuator(self) -> None:
+        """The pseudo-piston spring-damper (eq. 15) on the prismatic joint, effects applied."""
+        p, cid = self.raw, self.raw.client
+        joint = p.getJointState(self.scissor_id, self.boom_joint, cid)
+        s, sdot = joint[0], joint[1]
+        self.piston += self.piston_rate * self.dt
+        f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
+        for effect in self.effects:
+            f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
+        # positional (see RawBullet): targetPosition, targetVelocity, force, positionGain,
+        # velocityGain, maxVelocity at pybullet's defaults but the force, which TORQUE_CONTROL
+        # alone reads; 0.4-0.7 us a step less than the keywords
+        p.setJointMotorControl2(
+            self.scissor_id, self.boom_joint, TORQUE_CONTROL, 0.0, 0.0, f_act, 0.1, 1.0, -1.0, cid
+        )
 
     def _step_python(self) -> None:
         """`step` with the force elements in Python (the reference the C kernel matches)."""
@@ -836,28 +853,12 @@ class LiftModel:
         self._stowed_stop(base, plat, acc_base, acc_pl)
         if self._ppd_points:
             self._ppd(base, acc_base)
-        ext = (0.0, 0.0, 0.0)
-        for load in self.external_loads:
-            f = load.force_world(self.t)
-            at, _ = plat.point(load.point_on_platform_m)
-            acc_pl.add(f, at, plat.c)
-            ext = (ext[0] + f[0], ext[1] + f[1], ext[2] + f[2])
+        ext = self._external_loads(plat, acc_pl)
         self.last_ext_force = ext
         for effect in self.effects:
             effect.apply(self, base, plat, acc_base, acc_pl)
 
-        joint = p.getJointState(self.scissor_id, self.boom_joint, cid)
-        s, sdot = joint[0], joint[1]
-        self.piston += self.piston_rate * self.dt
-        f_act = self.act_k * (self.piston - s) + self.act_c * (self.piston_rate - sdot)
-        for effect in self.effects:
-            f_act = effect.actuator_force(self, self.piston - s, self.piston_rate - sdot, f_act)
-        # positional (see RawBullet): targetPosition, targetVelocity, force, positionGain,
-        # velocityGain, maxVelocity at pybullet's defaults but the force, which TORQUE_CONTROL
-        # alone reads; 0.4-0.7 us a step less than the keywords
-        p.setJointMotorControl2(
-            self.scissor_id, self.boom_joint, TORQUE_CONTROL, 0.0, 0.0, f_act, 0.1, 1.0, -1.0, cid
-        )
+        self._actuator()
 
         # the five bodies' wrenches, written out rather than looped over a tuple of tuples
         force, torque, sid = p.applyExternalForce, p.applyExternalTorque, self.scissor_id
