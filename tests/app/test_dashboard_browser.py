@@ -104,14 +104,22 @@ def submit_through_the_form(page: Any, fill: dict[str, str]) -> int:
 
 def watch_until_done(page: Any, sweep_id: int, timeout_s: float) -> list[str]:
     """Progress texts seen in the list (no reload) until the sweep is done."""
-    row = page.locator(f'tr[data-sweep-id="{sweep_id}"]')
+    # Text and status are read in one evaluation: read one after the other, a redraw between the
+    # two reads pairs the new status with the old text (seen in CI: "done" beside "5/6 done").
+    read = f"""() => {{
+        const row = document.querySelector('tr[data-sweep-id="{sweep_id}"]');
+        return row && [row.querySelector('.progress-text').innerText, row.dataset.status];
+    }}"""
     seen: list[str] = []
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        text = row.locator(".progress-text").inner_text()
+        pair = page.evaluate(read)
+        if pair is None:  # the list has not drawn the row yet
+            time.sleep(0.2)
+            continue
+        text, status = pair
         if not seen or seen[-1] != text:
             seen.append(text)
-        status = row.get_attribute("data-status")
         if status in ("done", "failed", "cancelled"):
             assert status == "done", seen
             return seen
