@@ -35,7 +35,7 @@ import numpy as np
 from sim.limits import InputError
 from sim.loop import fitting
 from sim.loop.dataset import Dataset
-from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext
+from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext, resolve
 from sim.loop.residual import band, effective_samples, lowpass, response_metrics
 from sim.loop.simulate import ResponseSimulator, SimulatedResponse, SimulatorCache
 from sim.params import LiftParams
@@ -87,6 +87,10 @@ class Candidate:
     factors: tuple[float, ...] = ()  # the recalibration factors its fit sits on
     shift_s: float = 0.0  # the trigger offset its fit is aligned at
     signature_to_numerical: float = math.nan  # held-out signature over the time-step error
+    # the statistical intervals before the form uncertainty widened them, and the estimates
+    # under each of the law's stated alternative forms (form_uncertainty)
+    intervals_statistical: dict[str, list[float]] = field(default_factory=dict)
+    form_estimates: dict[str, dict[str, float]] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -157,9 +161,9 @@ class ResponseProblem:
                 overrides[path] = data["contacts"]["1"]["k_N_per_m_pow_e"] * factor
         params = self.base_params.with_overrides(overrides)
         for name, values in effects:
-            effect = LIBRARY[name]
+            effect, form = resolve(name)
             if effect.kind == "params":
-                params = effect.params(params, self.values_of(effect, values))
+                params = effect.params(params, self.values_of(effect, values), form)
         return params
 
     def values_of(self, effect: CandidateEffect, values: tuple[float, ...]) -> dict[str, float]:
@@ -167,16 +171,16 @@ class ResponseProblem:
         return dict(zip(names, values, strict=True))
 
     def _simulate(self, recal: tuple[float, ...], effects: Effects) -> tuple[Any, ...]:
-        dynamic = tuple((n, v) for n, v in effects if LIBRARY[n].kind != "sensor")
+        dynamic = tuple((n, v) for n, v in effects if resolve(n)[0].kind != "sensor")
         key = (tuple(round(x, 10) for x in recal), dynamic)
         if key not in self._raw:
             sim = self.cache.get(self.params_for(recal, dynamic))
             context = EffectContext(tilt_stiffness=sim.tilt_stiffness)
             elements: list[Any] = []
             for name, values in dynamic:
-                effect = LIBRARY[name]
+                effect, form = resolve(name)
                 if effect.kind == "elements":
-                    elements += effect.elements(self.values_of(effect, values), context)
+                    elements += effect.elements(self.values_of(effect, values), context, form)
             out = sim.run(elements)
             self.simulations += 1
             self._raw[key] = (out.t_s, _anti_aliased(out), out.success, out.message)
@@ -185,7 +189,7 @@ class ResponseProblem:
     def predict(self, recal: tuple[float, ...], effects: Effects) -> Prediction:
         t_model, accel, ok, message = self._simulate(recal, effects)
         for name, values in effects:
-            effect = LIBRARY[name]
+            effect, _form = resolve(name)
             if effect.kind == "sensor":
                 accel = effect.sensor(accel, self.values_of(effect, values))
         return Prediction(self._on_grid(t_model, accel, self.shift_s), ok, message)
@@ -426,7 +430,7 @@ def _fit_effect(
     max_nfev: int = 5,
 ) -> fitting.FitResult:
     """Full-model bounded fit of one effect's parameters on top of `effects`, `recal` held."""
-    plist = LIBRARY[name].parameters_for("accelerometer")
+    plist = resolve(name)[0].parameters_for("accelerometer")
     low = np.array([p.low for p in plist])
     high = np.array([p.high for p in plist])
 
@@ -478,7 +482,7 @@ def fit_candidate(
     k0 = (
         len(RECALIBRATION)
         + NUISANCE
-        + sum(len(LIBRARY[n].parameters_for("accelerometer")) for n, _ in effects)
+        + sum(len(resolve(n)[0].parameters_for("accelerometer")) for n, _ in effects)
     )
     delta_ic = _ic(problem, r1, k0 + len(plist), ratio) - _ic(problem, r0, k0, ratio)
     held = _heldout(problem, base_pred, after)
@@ -538,7 +542,7 @@ def joint_fit(
     """Refit the recalibration parameters and the selected effects' parameters together, so an
     effect that recalibration partly absorbed gets its full size, and its interval accounts for
     the correlation with the model's own parameters."""
-    plists = [LIBRARY[name].parameters_for("accelerometer") for name, _v in effects]
+    plists = [resolve(name)[0].parameters_for("accelerometer") for name, _v in effects]
     low = [lo for _n, _p, lo, _hi in RECALIBRATION] + [p.low for pl in plists for p in pl]
     high = [hi for _n, _p, _lo, hi in RECALIBRATION] + [p.high for pl in plists for p in pl]
     nrec = len(RECALIBRATION)
@@ -572,6 +576,45 @@ def joint_fit(
     pred = problem.predict(new_factors, new_effects).accel
     r = problem.residual(pred, problem.fit_mask)
     return JointFit(new_factors, new_effects, params, intervals, pred, shift, float(r @ r))
+
+
+def form_uncertainty(
+    problem: ResponseProblem,
+    factors: tuple[float, ...],
+    effects: Effects,
+    selected: list[Candidate],
+) -> None:
+    """Widen each selected effect's intervals by its law's form uncertainty.
+
+    The statistical interval says how well the data pin the parameter *of this law*; when the
+    true law has another shape (sharper edges, a static friction peak, a laminar share), the
+    estimate moves by more than that (session 6 benchmark: the truth inside 29 of 80 intervals,
+    tyre hysteresis 30-40 % low with +-14 % intervals). The effect is refitted under each of its
+    stated alternative forms (CandidateEffect.forms), the model's recalibration and the other
+    effects held; the reported interval is the hull of the statistical interval and the same
+    interval moved to each form's estimate."""
+    shift = problem.shift_s
+    for i, cand in enumerate(selected):
+        effect = LIBRARY[cand.effect]
+        cand.intervals_statistical = {k: list(v) for k, v in cand.intervals.items()}
+        if not effect.forms:
+            continue
+        plist = effect.parameters_for("accelerometer")
+        others = effects[:i] + effects[i + 1 :]
+        widened = {k: list(v) for k, v in cand.intervals.items()}
+        for form in effect.forms:
+            fit = _fit_effect(
+                problem, factors, others, f"{cand.effect}/{form}", list(effects[i][1])
+            )
+            estimate = {p.name: float(v) for p, v in zip(plist, fit.values, strict=True)}
+            cand.form_estimates[form] = estimate
+            for p in plist:
+                lo, hi = cand.intervals_statistical[p.name]
+                centre = cand.parameters[p.name]
+                widened[p.name][0] = min(widened[p.name][0], estimate[p.name] - (centre - lo))
+                widened[p.name][1] = max(widened[p.name][1], estimate[p.name] + (hi - centre))
+        cand.intervals = widened
+    problem.shift_s = shift
 
 
 def _nominal_start(problem: ResponseProblem, effects: Effects) -> tuple[tuple[float, ...], Effects]:
@@ -620,6 +663,15 @@ def _screen_nominal_too(
         merged.append(n if n is not None and n.score > c.score else c)
     merged += on_nominal.values()  # a signature seen on the nominal model only
     return sorted(merged, key=lambda c: -c.score)
+
+
+def _excludes_null(c: Candidate) -> bool:
+    """Acceptance rule (c) read again on the form-widened interval (reported, not re-applied)."""
+    plist = LIBRARY[c.effect].parameters_for("accelerometer")
+    return any(
+        p.size and (c.intervals[p.name][0] > p.null or c.intervals[p.name][1] < p.null)
+        for p in plist
+    )
 
 
 def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float]:
@@ -695,6 +747,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             problem.shift_s = best_fit.shift_s
             for cand, p, iv in zip(selected, best_fit.parameters, best_fit.intervals, strict=True):
                 cand.parameters, cand.intervals = p, iv
+        form_uncertainty(problem, factors, effects, selected)
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs
         )
@@ -742,7 +795,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             }
             for c in sorted(first.values(), key=lambda c: _rank(c, selected))
         ],
-        "selected": [
+        "selected": [  # intervals: statistical widened by form uncertainty (form_uncertainty)
             {"effect": c.effect, "parameters": c.parameters, "intervals": c.intervals}
             for c in selected
         ],
@@ -759,6 +812,17 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                     zip([n for n, *_r in RECALIBRATION], factors, strict=True)
                 ),
                 "fits": [c.as_dict() for c in all_candidates if c.fitted],
+                "form_uncertainty": [
+                    {
+                        "effect": c.effect,
+                        "forms": LIBRARY[c.effect].forms,
+                        "estimates": c.form_estimates,
+                        "intervals_statistical": c.intervals_statistical,
+                        "intervals": c.intervals,
+                        "interval_excludes_null": _excludes_null(c),
+                    }
+                    for c in selected
+                ],
                 "simulations": problem.simulations,
                 "settles": problem.cache.settles,
                 "wall_s": time.perf_counter() - started,

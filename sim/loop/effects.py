@@ -11,6 +11,12 @@ predicts, and turns parameter values into a model change through exactly one of:
 
 `context` gives what an effect's law needs from the model it is added to (the stack's tilt
 stiffness). Parameter names carry their units.
+
+Each law fixes some shape the data cannot pin down (how sharp a gap's edges are, where an extra
+mass sits). `forms` names stated alternatives to that shape, each physically argued (docs/loop.md,
+"Form uncertainty"); the diagnosis refits a selected effect under each and widens its interval to
+cover them, because a parameter of the wrong law shape is biased by more than its statistical
+interval says. An effect is named `name/form` in a model's effect list to use a form.
 """
 
 from __future__ import annotations
@@ -54,14 +60,18 @@ class CandidateEffect:
     # lacks): such a candidate is fitted whenever it shows, whatever its screening score
     sharp_signature: ClassVar[bool] = False
     data_kinds: ClassVar[tuple[str, ...]] = ("accelerometer",)
+    # the law's stated alternative shapes: form name -> what it changes (and why it is plausible)
+    forms: ClassVar[dict[str, str]] = {}
 
     def parameters_for(self, data_kind: str) -> tuple[Parameter, ...]:
         return self.parameters
 
-    def elements(self, values: dict[str, float], context: EffectContext) -> list[Any]:
+    def elements(
+        self, values: dict[str, float], context: EffectContext, form: str = ""
+    ) -> list[Any]:
         return []
 
-    def params(self, base: LiftParams, values: dict[str, float]) -> LiftParams:
+    def params(self, base: LiftParams, values: dict[str, float], form: str = "") -> LiftParams:
         return base
 
     def sensor(self, accel: np.ndarray, values: dict[str, float]) -> np.ndarray:
@@ -86,6 +96,7 @@ class CandidateEffect:
                 }
                 for p in self.parameters
             ],
+            "forms": dict(self.forms),
         }
 
 
@@ -100,11 +111,19 @@ class Clearance(CandidateEffect):
         "a slow tail that the ideal model damps"
     )
     parameters = (Parameter("gap_rad", 0.0, 5e-3, 1e-3, (5e-5, 4e-3)),)
+    forms = {
+        "sharp": "corners rounded over 0.05 gap (a nearly hard stop: steel pin on steel bore)",
+        "gradual": "corners rounded over 0.5 gap (the contact stiffens gradually: worn, "
+        "oval bores, compliant bushings)",
+    }
+    _smoothing = {"": elements.SMOOTHING, "sharp": 0.05, "gradual": 0.5}
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
         return [
             elements.SmoothClearance(
-                gap_rad=values["gap_rad"], tilt_stiffness_N_m_per_rad=context.tilt_stiffness()
+                gap_rad=values["gap_rad"],
+                tilt_stiffness_N_m_per_rad=context.tilt_stiffness(),
+                smoothing=self._smoothing[form],
             )
         ]
 
@@ -117,8 +136,18 @@ class CoulombFriction(CandidateEffect):
         "amplitude falls; the motion stops early"
     )
     parameters = (Parameter("torque_N_m", 0.0, 3000.0, 300.0, (5.0, 2500.0)),)
+    forms = {
+        "stiction": "a static peak 1.3 times the sliding torque, decaying over 10 mrad/s "
+        "(steel pins: static friction 1.1-1.5 times kinetic)",
+        "soft": "the transition to sliding over 8 mrad/s instead of 2 (pre-sliding "
+        "compliance of the pin and its bushing)",
+    }
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
+        if form == "stiction":
+            return [elements.TanhCoulomb(torque_N_m=values["torque_N_m"], static_ratio=1.3)]
+        if form == "soft":
+            return [elements.TanhCoulomb(torque_N_m=values["torque_N_m"], rate_eps_rad_per_s=8e-3)]
         return [elements.TanhCoulomb(torque_N_m=values["torque_N_m"])]
 
 
@@ -127,9 +156,20 @@ class QuadraticDampingEffect(CandidateEffect):
     changes = "amplitude-dependent damping of the tilt: -c2 rate |rate| (orifice-like)"
     signature = "the log decrement is larger at large amplitude (early cycles), ideal later"
     parameters = (Parameter("c2_N_m_s2_per_rad2", 0.0, 2e6, 2e5, (1e3, 1.5e6)),)
+    forms = {
+        "laminar": "plus a laminar (linear) term equal to the quadratic one at 5 mrad/s, about "
+        "a third of the curb test's median tilt rate (an orifice's pressure drop is a Q + b Q^2)",
+    }
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
-        return [elements.QuadraticDamping(c2_N_m_s2_per_rad2=values["c2_N_m_s2_per_rad2"])]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
+        c2 = values["c2_N_m_s2_per_rad2"]
+        c_lin = 5e-3 * c2 if form == "laminar" else 0.0
+        return [elements.QuadraticDamping(c2_N_m_s2_per_rad2=c2, c_lin_N_m_s_per_rad=c_lin)]
+
+
+# a loaded wheel: ~3.5 kN at the 2.5 mm static deflection of thesis 3.5 (issue 2, done-when 2);
+# IMPACT's force grows as deflection^1.5, so its tangent is 1.5 x the secant
+TYRE_TANGENT_STIFFNESS_N_PER_M = 1.5 * 3.5e3 / 2.5e-3
 
 
 class TyreHysteresisEffect(CandidateEffect):
@@ -143,8 +183,22 @@ class TyreHysteresisEffect(CandidateEffect):
         "on the tyres; vertical channel first"
     )
     parameters = (Parameter("force_N", 0.0, 1500.0, 150.0, (5.0, 1200.0)),)
+    forms = {
+        "gradual": "an Iwan model (Iwan, 1966): 16 sliders, each behind a spring, in parallel, "
+        "their stiffnesses adding up to the tyre's own tangent stiffness at the static load "
+        "(2.1e6 N/m: 1.5 x 3.5 kN / 2.5 mm) and their slip spread up to 2 F / k: small bounces "
+        "load it elastically and its loops bend over gradually, as a rubber's do",
+    }
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
+        if form == "gradual":
+            return [
+                elements.TyreHysteresis(
+                    force_N=values["force_N"],
+                    elastic_N_per_m=TYRE_TANGENT_STIFFNESS_N_PER_M,
+                    iwan_sliders=16,
+                )
+            ]
         return [elements.TyreHysteresis(force_N=values["force_N"])]
 
 
@@ -160,7 +214,7 @@ class TrappedAirEffect(CandidateEffect):
     )
     parameters = (Parameter("softening", 0.0, 0.95, 0.5, (0.02, 0.9)),)
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
         return [elements.TrappedAir(softening=values["softening"])]
 
 
@@ -183,10 +237,11 @@ class StructuralModeEffect(CandidateEffect):
         peaks = metrics.get("accel_x", {}).get("missing_peaks", [])
         return any(low <= p["frequency_hz"] <= high for p in peaks)
 
-    def elements(self, values, context):  # type: ignore[no-untyped-def]
+    def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
         return [
             elements.StructuralMode(
-                modal_mass_kg=values["modal_mass_kg"], frequency_hz=values["frequency_hz"]
+                modal_mass_kg=values["modal_mass_kg"],
+                frequency_hz=values["frequency_hz"],
             )
         ]
 
@@ -229,10 +284,17 @@ class MassOffset(CandidateEffect):
         Parameter("chassis_cg_z_offset_m", -0.06, 0.06, -0.01, (-0.05, 0.05)),
     )
 
+    forms = {
+        "forward": "the mass sits 0.3 m ahead of the platform's CM (the deck runs 0.8 m behind "
+        "to 1.7 m ahead of its centre; a load is rarely at the CM)",
+        "rearward": "the mass sits 0.3 m behind the platform's CM",
+    }
+    _lever_m = {"": 0.0, "forward": 0.3, "rearward": -0.3}
+
     def parameters_for(self, data_kind: str) -> tuple[Parameter, ...]:
         return self.cg_parameters if data_kind == "cg_table" else self.parameters
 
-    def params(self, base, values):  # type: ignore[no-untyped-def]
+    def params(self, base, values, form=""):  # type: ignore[no-untyped-def]
         parts = base.to_dict()["parts"]
         plat = parts["main_platform_and_extension"]
         dm = values.get("platform_mass_offset_kg", 0.0)
@@ -243,6 +305,11 @@ class MassOffset(CandidateEffect):
                 i * scale for i in plat["inertia_kg_m2"]
             ],
         }
+        lever = self._lever_m[form]
+        if lever:
+            cm = list(plat["cm_m"])
+            cm[0] = (plat["mass_kg"] * cm[0] + dm * (cm[0] + lever)) / (plat["mass_kg"] + dm)
+            overrides["parts.main_platform_and_extension.cm_m"] = cm
         dz = values.get("chassis_cg_z_offset_m", 0.0)
         if dz:
             cm = list(parts["base"]["cm_m"])
@@ -267,6 +334,15 @@ def rotate_sensor(accel: np.ndarray, roll: float, pitch: float, yaw: float) -> n
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
     rot = rz @ ry @ rx
     return accel @ rot  # rows: (R^T f)^T = f^T R
+
+
+def resolve(name: str) -> tuple[CandidateEffect, str]:
+    """The library effect and form of an effect-list name (`name` or `name/form`)."""
+    base, _sep, form = name.partition("/")
+    effect = LIBRARY[base]
+    if form and form not in effect.forms:
+        raise KeyError(f"{base} has no form {form!r} (forms: {', '.join(effect.forms)})")
+    return effect, form
 
 
 LIBRARY: dict[str, CandidateEffect] = {

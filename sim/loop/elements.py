@@ -96,12 +96,13 @@ class SmoothClearance(TiltElement):
 
     gap_rad: float = 1e-3
     tilt_stiffness_N_m_per_rad: float = 1e6
+    smoothing: float = SMOOTHING  # corner rounding, in gaps (the form variants change it)
 
     def torque(self, tilt_rad, rate_rad_per_s, dt):  # type: ignore[no-untyped-def]
         g = self.gap_rad
         if g <= 0.0:
             return 0.0
-        e2 = (SMOOTHING * g) ** 2
+        e2 = (self.smoothing * g) ** 2
         x = tilt_rad
         return (
             self.tilt_stiffness_N_m_per_rad
@@ -124,13 +125,22 @@ class HardClearance(TiltElement):
 
 @dataclass
 class TanhCoulomb(TiltElement):
-    """Library: Coulomb friction in the pins, tau = -T tanh(rate / rate_eps)."""
+    """Library: Coulomb friction in the pins, tau = -T tanh(rate / rate_eps); with
+    `static_ratio` > 1 (a form variant) a static peak that decays over `stribeck_rad_per_s`:
+    tau = -T (1 + (r - 1) exp(-(rate / v_s)^2)) tanh(rate / rate_eps). Memoryless either way."""
 
     torque_N_m: float = 300.0
     rate_eps_rad_per_s: float = 2e-3
+    static_ratio: float = 1.0
+    stribeck_rad_per_s: float = 1e-2
 
     def torque(self, tilt_rad, rate_rad_per_s, dt):  # type: ignore[no-untyped-def]
-        return -self.torque_N_m * math.tanh(rate_rad_per_s / self.rate_eps_rad_per_s)
+        t = -self.torque_N_m * math.tanh(rate_rad_per_s / self.rate_eps_rad_per_s)
+        if self.static_ratio != 1.0:
+            t *= 1.0 + (self.static_ratio - 1.0) * math.exp(
+                -((rate_rad_per_s / self.stribeck_rad_per_s) ** 2)
+            )
+        return t
 
 
 @dataclass
@@ -176,18 +186,30 @@ class QuadraticDamping(TiltElement):
 class TyreHysteresis(Element):
     """Vertical hysteresis force at every loaded wheel, against the wheel's vertical velocity.
 
-    Library (`dahl_N_per_m` = 0): F = -F_h tanh(vz / v_eps). Generator: Dahl's model,
-    dF/dt = sigma (1 - F/F_h sgn(vz)) vz, i.e. a finite pre-sliding stiffness sigma."""
+    Library (`dahl_N_per_m` = 0): F = -F_h tanh(vz / v_eps). Its form variants, with an initial
+    stiffness `elastic_N_per_m` > 0, stepped on the wheel's vertical travel:
+    - `iwan_sliders` = 1, a Jenkins element: a spring in series with a slider of strength F_h
+      (bilinear loops, full slip after F_h / k of travel);
+    - `iwan_sliders` = N > 1, an Iwan model (Iwan, 1966): N Jenkins elements of stiffness k / N in
+      parallel, their slip travels spread evenly up to 2 F_h / k (so their strengths add up to
+      F_h): the loop bends over gradually, as a rubber's does (Masing loops).
+    Generator: Dahl's model, dF/dt = sigma (1 - F/F_h sgn(vz)) vz, i.e. a finite pre-sliding
+    stiffness sigma with an exponential approach to F_h."""
 
     force_N: float = 150.0
     rate_eps_m_per_s: float = 2e-3
     dahl_N_per_m: float = 0.0
+    elastic_N_per_m: float = 0.0
+    iwan_sliders: int = 1
     state_N: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
+    sliders_N: list[list[float]] = field(default_factory=list)  # Iwan: per wheel, per slider
 
     def apply(self, model, base, plat, acc_base, acc_plat):  # type: ignore[no-untyped-def]
         for i, local in enumerate(model.wheel_local):
             if model.last_wheel_forces[i] <= 0.0:
                 self.state_N[i] = 0.0
+                if self.sliders_N:
+                    self.sliders_N[i] = [0.0] * self.iwan_sliders
                 continue
             at, vel = base.point(local)
             vz = vel[2]
@@ -198,6 +220,26 @@ class TyreHysteresis(Element):
                 f = max(-self.force_N, min(self.force_N, f))
                 self.state_N[i] = f
                 fz = -f
+            elif self.elastic_N_per_m > 0.0:  # Jenkins / Iwan: elastic trial, slider caps
+                n = self.iwan_sliders
+                if not self.sliders_N:
+                    self.sliders_N = [[0.0] * n for _ in self.state_N]
+                k = self.elastic_N_per_m / n
+                trial = k * vz * model.dt
+                if n == 1:
+                    caps = [self.force_N]
+                else:  # slip travels (j + 1/2) / n of 2 F_h / k_total, strength k_j x travel
+                    caps = [k * (j + 0.5) / n * 2.0 * self.force_N / self.elastic_N_per_m
+                            for j in range(n)]  # fmt: skip
+                total = 0.0
+                sliders = self.sliders_N[i]
+                for j in range(n):
+                    f = sliders[j] + trial
+                    f = max(-caps[j], min(caps[j], f))
+                    sliders[j] = f
+                    total += f
+                self.state_N[i] = total
+                fz = -total
             else:
                 fz = -self.force_N * math.tanh(vz / self.rate_eps_m_per_s)
             acc_base.add((0.0, 0.0, fz), at, base.c)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sim.loop import elements
-from sim.loop.effects import LIBRARY, EffectContext
+from sim.loop.effects import LIBRARY, EffectContext, resolve
 from sim.loop.simulate import ResponseSimulator
 from sim.model import Accumulator
 from sim.params import LiftParams
@@ -46,6 +46,67 @@ def test_lugre_slides_at_the_coulomb_torque_and_sticks_below_it():
     stuck = elements.LuGre(torque_N_m=300.0)
     tau = stuck.torque(0.0, 1e-6, 5e-4)  # pre-sliding: a stiff bristle, far below Tc
     assert abs(tau) < 30.0
+
+
+def test_the_coulomb_stiction_form_peaks_at_rest_and_slides_at_the_coulomb_torque():
+    plain = elements.TanhCoulomb(torque_N_m=300.0)
+    sticky = elements.TanhCoulomb(torque_N_m=300.0, static_ratio=1.3)
+    assert sticky.torque(0.0, 0.2, 1e-3) == pytest.approx(-300.0, rel=1e-6)  # 20 x v_s
+    slow = 8e-3  # 4 tanh widths: the tanh is saturated, the static peak still 1.3 x at 0.53
+    ratio = sticky.torque(0.0, slow, 1e-3) / plain.torque(0.0, slow, 1e-3)
+    assert ratio == pytest.approx(1.0 + 0.3 * math.exp(-(0.8**2)), rel=1e-9)
+    assert sticky.torque(0.0, -slow, 1e-3) == -sticky.torque(0.0, slow, 1e-3)  # odd
+
+
+def _wheel_hysteresis_loop(element: elements.TyreHysteresis, amplitude_m: float) -> np.ndarray:
+    """Force of one loaded wheel over two cycles of vertical motion at 5 Hz (dt 0.1 ms)."""
+    dt, f = 1e-4, 5.0
+    model = SimpleNamespace(wheel_local=[(0.0, 0.0, 0.0)], last_wheel_forces=[3500.0], dt=dt)
+    forces = []
+    for i in range(int(2 / f / dt)):
+        vz = amplitude_m * 2 * math.pi * f * math.cos(2 * math.pi * f * i * dt)
+        base = SimpleNamespace(
+            c=(0.0, 0.0, 0.0), point=lambda _local, vz=vz: ((0.0, 0.0, 0.0), (0.0, 0.0, vz))
+        )
+        acc = Accumulator()
+        element.apply(model, base, None, acc, None)  # type: ignore[arg-type]
+        forces.append(acc.fz)
+    return np.array(forces)
+
+
+def test_the_elastic_tyre_form_is_a_jenkins_element():
+    k, fh = 2.1e6, 150.0
+    # below the slip travel F_h / k (71 um) the loop closes on a line: a spring, no dissipation
+    small = _wheel_hysteresis_loop(elements.TyreHysteresis(force_N=fh, elastic_N_per_m=k), 3e-5)
+    assert np.abs(small).max() == pytest.approx(k * 3e-5, rel=0.01)
+    assert np.abs(small).max() < fh
+    # far above it, it slides at F_h like the library's slider, and dissipates about as much
+    big = _wheel_hysteresis_loop(elements.TyreHysteresis(force_N=fh, elastic_N_per_m=k), 2e-3)
+    plain = _wheel_hysteresis_loop(elements.TyreHysteresis(force_N=fh), 2e-3)
+    assert np.abs(big).max() == pytest.approx(fh, rel=1e-9)
+    v = np.cos(2 * math.pi * 5.0 * np.arange(len(big)) * 1e-4)  # velocity shape, for the work
+    work_big, work_plain = -np.sum(big * v), -np.sum(plain * v)
+    assert work_big == pytest.approx(work_plain, rel=0.1)
+    assert work_big < work_plain  # the elastic stretch of each reversal dissipates nothing
+
+
+def test_the_gradual_tyre_form_is_an_iwan_model_with_a_parabolic_backbone():
+    k, fh = 2.1e6, 150.0
+    # monotonic loading (the first quarter cycle) follows F = k x - k^2 x^2 / (4 F_h) up to
+    # x = 2 F_h / k, where every slider slips and F = F_h
+    for travel, expected in [(fh / k, 0.75 * fh), (0.5 * fh / k, 0.4375 * fh), (3 * fh / k, fh)]:
+        iwan = elements.TyreHysteresis(force_N=fh, elastic_N_per_m=k, iwan_sliders=16)
+        loop = _wheel_hysteresis_loop(iwan, travel)
+        assert -loop[: len(loop) // 8].min() == pytest.approx(expected, rel=0.01), travel
+    assert np.abs(loop).max() == pytest.approx(fh, rel=1e-9)  # and never above F_h
+
+
+def test_an_effect_form_is_named_name_slash_form_and_an_unknown_one_is_refused():
+    effect, form = resolve("coulomb_friction/stiction")
+    assert (effect.name, form) == ("coulomb_friction", "stiction")
+    assert resolve("clearance") == (LIBRARY["clearance"], "")
+    with pytest.raises(KeyError, match="sharp, gradual"):
+        resolve("clearance/round")
 
 
 def test_trapped_air_library_law_is_the_second_order_expansion_of_the_exact_gas_law():
@@ -86,8 +147,11 @@ def test_replay_is_exact_and_null_effects_change_nothing(short_curb):
         if effect.kind != "elements":
             continue
         values = {p.name: (p.null if p.size else p.probe) for p in effect.parameters}
-        out = short_curb.run(effect.elements(values, context))
-        np.testing.assert_allclose(out.accel_m_per_s2, base.accel_m_per_s2, atol=1e-9, err_msg=name)
+        for form in ("", *effect.forms):
+            out = short_curb.run(effect.elements(values, context, form))
+            np.testing.assert_allclose(
+                out.accel_m_per_s2, base.accel_m_per_s2, atol=1e-9, err_msg=f"{name}/{form}"
+            )
 
 
 @pytest.mark.slow
@@ -104,3 +168,21 @@ def test_tilt_stiffness_probe_is_linear_and_the_effects_change_the_response(shor
         values = {p.name: p.probe for p in effect.parameters}
         out = short_curb.run(effect.elements(values, context)).accel_m_per_s2
         assert np.sqrt(np.mean((out - base) ** 2)) > 0.02, name
+
+
+@pytest.mark.slow
+def test_every_form_changes_its_effect_but_less_than_the_effect_itself(short_curb):
+    """A form is an alternative shape of the same law: at the probe size it moves the response
+    (else refitting under it could not widen anything), by less than the effect does."""
+    base = short_curb.run().accel_m_per_s2
+    context = EffectContext(short_curb.tilt_stiffness)
+    for name, effect in LIBRARY.items():
+        if effect.kind != "elements" or not effect.forms:
+            continue
+        values = {p.name: p.probe for p in effect.parameters}
+        plain = short_curb.run(effect.elements(values, context)).accel_m_per_s2
+        size = np.sqrt(np.mean((plain - base) ** 2))
+        for form in effect.forms:
+            other = short_curb.run(effect.elements(values, context, form)).accel_m_per_s2
+            moved = np.sqrt(np.mean((other - plain) ** 2))
+            assert 1e-3 * size < moved < size, (name, form, moved, size)

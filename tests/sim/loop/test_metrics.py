@@ -10,6 +10,7 @@ import pytest
 from sim.loop import fitting
 from sim.loop.effects import LIBRARY, rotate_sensor
 from sim.loop.residual import effective_samples, envelope_trend, ljung_box, missing_peaks
+from sim.params import LiftParams
 
 FS = 200.0
 
@@ -148,3 +149,19 @@ def test_every_library_effect_honours_the_contract():
             assert p.low <= p.probe <= p.high
             assert p.low <= p.plausible[0] < p.plausible[1] <= p.high
             assert p.low <= p.null <= p.high or not p.size
+
+
+def test_the_mass_offset_forms_move_the_platform_cm_with_the_mass():
+    base = LiftParams.default()
+    effect = LIBRARY["mass_offset"]
+    assert set(effect.describe()["forms"]) == {"forward", "rearward"}
+
+    def cm_x(form: str) -> float:
+        p = effect.params(base, {"platform_mass_offset_kg": 40.0}, form).to_dict()
+        return p["parts"]["main_platform_and_extension"]["cm_m"][0]
+
+    m = base.to_dict()["parts"]["main_platform_and_extension"]["mass_kg"]
+    x0 = cm_x("")
+    assert x0 == base.to_dict()["parts"]["main_platform_and_extension"]["cm_m"][0]
+    assert cm_x("forward") - x0 == pytest.approx(0.3 * 40.0 / (m + 40.0), rel=1e-12)
+    assert cm_x("rearward") - x0 == pytest.approx(-0.3 * 40.0 / (m + 40.0), rel=1e-12)
