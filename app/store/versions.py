@@ -3,34 +3,30 @@
 from __future__ import annotations
 
 import hashlib
-import importlib.util
 import json
 from functools import lru_cache
 from importlib import metadata
-from pathlib import Path
 from typing import Any
 
 
 @lru_cache
 def physics_code_version() -> str:
-    """A digest of the `sim` package's source and data, plus the engine's version.
+    """The physics code's version (`sim.provenance.code_version`: the package version and a
+    digest of the `sim` package's Python, C and data files) plus the engine's version.
 
     It changes exactly when the physics could give a different number, so results computed by
-    other code are never reused. Read from the files; `sim` itself is not imported.
+    other code are never reused. One definition for the service and for every result's
+    provenance (until session 7 this module hashed its own file list, without the C kernel, so
+    a kernel edit would have reused results of the old kernel). Importing `sim.provenance`
+    loads no engine and no numerics.
     """
-    digest = hashlib.sha256()
-    spec = importlib.util.find_spec("sim")
-    roots = list(spec.submodule_search_locations or []) if spec else []
-    for root in roots:
-        for path in sorted(Path(root).rglob("*")):
-            if path.suffix in {".py", ".json", ".csv", ".urdf"} and "__pycache__" not in path.parts:
-                digest.update(str(path.relative_to(root)).encode())
-                digest.update(path.read_bytes())
+    from sim.provenance import code_version
+
     try:
         engine = metadata.version("pybullet")
     except metadata.PackageNotFoundError:
         engine = "unknown"
-    return f"sim-{digest.hexdigest()[:12]}+pybullet-{engine}"
+    return f"sim-{code_version()}+pybullet-{engine}"
 
 
 def input_hash(kind: str, spec: dict[str, Any], code_version: str) -> str:
