@@ -17,6 +17,9 @@
    ACCEPT_DELTA_IC, (b) the held-out error falls with a 95 % interval above zero, and (c) a size
    parameter's 95 % interval excludes its null value and every estimate is plausible.
 5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
+6. Final fit: recalibration and the selected effects together; then each selected effect is
+   refitted under its law's stated alternative forms, and its interval widened to cover them
+   (form_uncertainty).
 
 Data are split in alternating 0.5 s blocks: even blocks are fitted, odd blocks are held out.
 The report lists the candidates selected first, then those that passed every check, then the
@@ -48,6 +51,10 @@ UNEXPLAINED_NRMSE = (
     0.20  # above the model's own 1 ms vs 0.5 ms waveform difference (0.16, docs/loop.md)
 )
 MAX_EFFECTS = 2
+# a further effect is looked for while the remaining error exceeds this; 0: always, up to
+# MAX_EFFECTS, the acceptance rules alone deciding (session 7: stopping at 0.20 left the second
+# of two effects unlooked-for at remainders of 0.16-0.185, docs/loop.md)
+STOP_NRMSE = 0.0
 SHORTLIST = 3
 MIN_SCORE = 0.03
 MIN_HELDOUT_IMPROVEMENT = 0.10  # lower 95 % bound of the held-out SSE reduction to accept
@@ -91,6 +98,7 @@ class Candidate:
     # under each of the law's stated alternative forms (form_uncertainty)
     intervals_statistical: dict[str, list[float]] = field(default_factory=dict)
     form_estimates: dict[str, dict[str, float]] = field(default_factory=dict)
+    base_effects: Effects = ()  # the already-selected effects its fit sits on
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -452,8 +460,13 @@ def fit_candidate(
     candidate: Candidate,
     base_pred: np.ndarray,
     max_nfev: int = 5,
+    nominal_effects: Effects | None = None,
 ) -> tuple[Candidate, np.ndarray]:
-    """Full-model bounded fit of one candidate, then the three acceptance checks."""
+    """Full-model bounded fit of one candidate, then the three acceptance checks.
+
+    `nominal_effects`: the effects already selected, refitted on the nominal model (from the
+    second round on); the nominal-model fit of the candidate sits on them rather than on the
+    values fitted on the recalibrated model."""
     effect = LIBRARY[candidate.effect]
     plist = effect.parameters_for("accelerometer")
     start = [candidate.parameters[p.name] for p in plist]
@@ -467,10 +480,15 @@ def fit_candidate(
         # started at the effect's typical size: the screening estimate was taken on the
         # recalibrated model, where the absorbed effect looks small (clearance seed 1: 0.12 mrad
         # for a true 1.18, whose basin on the nominal model is +-0.15 mrad wide)
+        # From the second round on, the effects already selected are taken as refitted on the
+        # nominal model too: fitted on a recalibration that absorbed the second effect, the
+        # first one is off as well (two effects, seed 6: factors 0.873 / 0.791 for true 0.99 /
+        # 1.0, Coulomb friction 455 N m for 358), and the second fitted on it comes out small.
         typical = [p.probe if p.size else v for p, v in zip(plist, start, strict=True)]
-        alt = _fit_effect(problem, NOMINAL, effects, effect.name, typical, max_nfev)
+        alt_effects = effects if nominal_effects is None else nominal_effects
+        alt = _fit_effect(problem, NOMINAL, alt_effects, effect.name, typical, max_nfev)
         if float(alt.residual @ alt.residual) < float(fit.residual @ fit.residual):
-            fit, recal = alt, NOMINAL
+            fit, recal, effects = alt, NOMINAL, alt_effects
     values = tuple(float(v) for v in fit.values)
     problem.align(recal, (*effects, (effect.name, values)))
     candidate.shift_s = problem.shift_s
@@ -519,6 +537,7 @@ def fit_candidate(
     }
     candidate.fitted = True
     candidate.factors = tuple(recal)
+    candidate.base_effects = effects
     return candidate, after
 
 
@@ -644,6 +663,7 @@ def _screen_nominal_too(
     nominal_shift: float,
     nominal_pred: Prediction,
     exclude: set[str],
+    effects: Effects = (),
 ) -> list[Candidate]:
     """The first round's screen repeated on the nominal model; each candidate keeps the higher
     of its two scores. Recalibration runs before any effect is known and can take an effect's
@@ -655,7 +675,7 @@ def _screen_nominal_too(
     problem.shift_s = nominal_shift
     base = nominal_pred.accel
     metrics = response_metrics(problem.meas - problem.bias(base), base, problem.fs)
-    on_nominal = {c.effect: c for c in screen(problem, NOMINAL, (), base, metrics, exclude)}
+    on_nominal = {c.effect: c for c in screen(problem, NOMINAL, effects, base, metrics, exclude)}
     problem.shift_s = shift
     merged = []
     for c in screened:
@@ -698,12 +718,25 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     all_candidates: list[Candidate] = []
     selected: list[Candidate] = []
     for _round in range(MAX_EFFECTS):
-        if selected and problem.error(current, problem.fit_mask) <= UNEXPLAINED_NRMSE:
-            break  # what is left is within the model's own numerical discrepancy
+        if selected and problem.error(current, problem.fit_mask) <= STOP_NRMSE:
+            break
         exclude = {c.effect for c in selected}
         screened = screen(problem, factors, effects, current, current_metrics, exclude)
+        nominal_effects = None
         if not effects and factors != NOMINAL:
             screened = _screen_nominal_too(problem, screened, nominal_shift, nominal_pred, exclude)
+        elif effects and factors != NOMINAL:
+            # from the second round on, the same on the nominal model with the effects found so
+            # far refitted on it (two effects, seed 4: on factors 0.858 / 0.936 the gap never
+            # made the shortlist)
+            nominal_effects = _nominal_start(problem, effects)[1]
+            shift = problem.shift_s
+            on_nominal_shift = problem.align(NOMINAL, nominal_effects)
+            on_nominal = problem.predict(NOMINAL, nominal_effects)
+            problem.shift_s = shift
+            screened = _screen_nominal_too(
+                problem, screened, on_nominal_shift, on_nominal, exclude, nominal_effects
+            )
         shortlist = [c for c in screened if c.score >= MIN_SCORE][:SHORTLIST]
         # a sharp signature (the structural mode's missing peak) is fitted whatever its score:
         # its linear screen mixes the mode's ringing with its added-mass shift of the pitch,
@@ -713,7 +746,9 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         ]
         fitted = []
         for cand in shortlist:
-            cand, after = fit_candidate(problem, factors, effects, cand, current)
+            cand, after = fit_candidate(
+                problem, factors, effects, cand, current, nominal_effects=nominal_effects
+            )
             fitted.append((cand, after))
         all_candidates += screened
         accepted = [(c, a) for c, a in fitted if all(c.checks.values())]
@@ -725,7 +760,11 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         selected.append(best)
         factors = best.factors
         problem.shift_s = best.shift_s
-        effects = (*effects, (best.effect, tuple(best.parameters.values())))
+        if best.base_effects != effects:  # it sits on the nominal-model refit of the others
+            for cand, (_name, values) in zip(selected[:-1], best.base_effects, strict=True):
+                plist = LIBRARY[cand.effect].parameters_for("accelerometer")
+                cand.parameters = {p.name: v for p, v in zip(plist, values, strict=True)}
+        effects = (*best.base_effects, (best.effect, tuple(best.parameters.values())))
         current = after
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs

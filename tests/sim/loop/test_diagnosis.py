@@ -78,6 +78,22 @@ def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict])
     assert 0.5 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.5 * true_gap
 
 
+def test_the_interval_carries_the_form_uncertainty(clearance_case: tuple[dict, dict]):
+    """The gap is refitted with sharper and more gradual edges (docs/loop.md, step 6b); the
+    reported interval covers the statistical one moved to each form's estimate."""
+    report, _truth = clearance_case
+    (forms,) = report["after"]["metrics"]["form_uncertainty"]
+    assert forms["effect"] == "clearance" and set(forms["estimates"]) == {"sharp", "gradual"}
+    lo, hi = report["selected"][0]["intervals"]["gap_rad"]
+    slo, shi = forms["intervals_statistical"]["gap_rad"]
+    assert lo <= slo < shi <= hi
+    gap = report["selected"][0]["parameters"]["gap_rad"]
+    for estimate in forms["estimates"].values():
+        assert estimate["gap_rad"] != gap  # each form was fitted, and moved the estimate
+        assert lo <= estimate["gap_rad"] - (gap - slo) and estimate["gap_rad"] + (shi - gap) <= hi
+    assert forms["interval_excludes_null"] is True
+
+
 def test_an_effect_absorbed_by_recalibration_is_still_fitted(tmp: Path):
     """Clearance seed 2 as benchmarks/diagnosis.py makes it (6 s): recalibration takes the gap
     for factors 0.77 / 1.36, on which the gap screened fourth and was never fitted, and Coulomb
@@ -109,3 +125,19 @@ def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):
     report, _truth = diagnose_synthetic(tmp, "time_delay", 5)
     assert report["selected"] == []
     assert report["verdict"] == "unexplained_residual"
+
+
+def test_two_effects_at_once_are_both_found(tmp: Path):
+    """Clearance and Coulomb friction, seed 4 as benchmarks/diagnosis.py makes it (6 s). Until
+    session 7 the search stopped below a remaining error of 0.20 (0.178 here, Coulomb alone);
+    then, searched, the gap did not make the second round's shortlist on the factors that had
+    absorbed it (0.858 / 0.936). The second round now screens and fits on the nominal model
+    too, with Coulomb friction refitted there (docs/loop.md, section 6, step 7)."""
+    report, truth = diagnose_synthetic(tmp, "clearance,coulomb_friction", 4, duration="6")
+    assert sorted(s["effect"] for s in report["selected"]) == ["clearance", "coulomb_friction"]
+    assert report["after"]["metrics"]["unexplained_residual_remaining"] is False
+    true = {e["effect"]: e["parameters"] for e in truth["effects"]}
+    found = {s["effect"]: s["parameters"] for s in report["selected"]}
+    gap, torque = found["clearance"]["gap_rad"], found["coulomb_friction"]["torque_N_m"]
+    assert 0.7 < gap / true["clearance"]["gap_rad"] < 1.3
+    assert 0.8 < torque / true["coulomb_friction"]["torque_N_m"] < 1.4
