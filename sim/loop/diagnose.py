@@ -38,7 +38,7 @@ import numpy as np
 from sim.limits import InputError
 from sim.loop import fitting
 from sim.loop.dataset import Dataset
-from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext, resolve
+from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext, Parameter, resolve
 from sim.loop.residual import band, effective_samples, lowpass, response_metrics
 from sim.loop.simulate import ResponseSimulator, SimulatedResponse, SimulatorCache
 from sim.params import LiftParams
@@ -507,9 +507,8 @@ def fit_candidate(
     m = problem.held_mask
     signature = float(np.linalg.norm(((after - base_pred) * problem.weights)[m]))
     candidate.signature_to_numerical = signature / max(float(np.linalg.norm(numerical[m])), 1e-12)
-    size_ok = any(
-        p.size and (iv[0] > p.null or iv[1] < p.null)
-        for p, iv in zip(plist, fit.intervals, strict=True)
+    size_ok = _excludes_null(
+        plist, {p.name: iv for p, iv in zip(plist, fit.intervals, strict=True)}
     )
     plausible = all(
         p.plausible[0] <= v <= p.plausible[1] for p, v in zip(plist, values, strict=True)
@@ -685,12 +684,11 @@ def _screen_nominal_too(
     return sorted(merged, key=lambda c: -c.score)
 
 
-def _excludes_null(c: Candidate) -> bool:
-    """Acceptance rule (c) read again on the form-widened interval (reported, not re-applied)."""
-    plist = LIBRARY[c.effect].parameters_for("accelerometer")
+def _excludes_null(plist: tuple[Parameter, ...], intervals: dict[str, Any]) -> bool:
+    """Acceptance rule (c): some size parameter's interval excludes its null value. Applied to
+    the statistical intervals; read again on the form-widened ones (reported, not re-applied)."""
     return any(
-        p.size and (c.intervals[p.name][0] > p.null or c.intervals[p.name][1] < p.null)
-        for p in plist
+        p.size and (intervals[p.name][0] > p.null or intervals[p.name][1] < p.null) for p in plist
     )
 
 
@@ -858,7 +856,9 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                         "estimates": c.form_estimates,
                         "intervals_statistical": c.intervals_statistical,
                         "intervals": c.intervals,
-                        "interval_excludes_null": _excludes_null(c),
+                        "interval_excludes_null": _excludes_null(
+                            LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals
+                        ),
                     }
                     for c in selected
                 ],

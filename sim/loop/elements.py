@@ -203,6 +203,7 @@ class TyreHysteresis(Element):
     iwan_sliders: int = 1
     state_N: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     sliders_N: list[list[float]] = field(default_factory=list)  # Iwan: per wheel, per slider
+    caps_N: list[float] = field(default_factory=list)  # Iwan: each slider's strength
 
     def apply(self, model, base, plat, acc_base, acc_plat):  # type: ignore[no-untyped-def]
         for i, local in enumerate(model.wheel_local):
@@ -222,20 +223,15 @@ class TyreHysteresis(Element):
                 fz = -f
             elif self.elastic_N_per_m > 0.0:  # Jenkins / Iwan: elastic trial, slider caps
                 n = self.iwan_sliders
-                if not self.sliders_N:
+                if not self.caps_N:  # once: slip travels (j + 1/2) / n of 2 F_h / k, each
+                    # slider's strength (k / n) x its travel; they add up to F_h (n = 1: F_h)
+                    self.caps_N = [2.0 * self.force_N * (j + 0.5) / (n * n) for j in range(n)]
                     self.sliders_N = [[0.0] * n for _ in self.state_N]
-                k = self.elastic_N_per_m / n
-                trial = k * vz * model.dt
-                if n == 1:
-                    caps = [self.force_N]
-                else:  # slip travels (j + 1/2) / n of 2 F_h / k_total, strength k_j x travel
-                    caps = [k * (j + 0.5) / n * 2.0 * self.force_N / self.elastic_N_per_m
-                            for j in range(n)]  # fmt: skip
+                trial = self.elastic_N_per_m / n * vz * model.dt
                 total = 0.0
                 sliders = self.sliders_N[i]
-                for j in range(n):
-                    f = sliders[j] + trial
-                    f = max(-caps[j], min(caps[j], f))
+                for j, cap in enumerate(self.caps_N):
+                    f = min(cap, max(-cap, sliders[j] + trial))
                     sliders[j] = f
                     total += f
                 self.state_N[i] = total
