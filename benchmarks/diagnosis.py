@@ -80,6 +80,7 @@ def run_case(name: str, spec: dict[str, Any], seed: int, size: float, work: Path
         "wall_s": wall,
         "simulations": report["after"]["metrics"]["simulations"],
         "selected_detail": report["selected"],
+        "form_uncertainty": report["after"]["metrics"].get("form_uncertainty", []),
         "truth": truth["effects"],
         "recalibration": report["after"]["metrics"]["recalibration_factors"],
         "true_factors": truth["parameter_factors"],

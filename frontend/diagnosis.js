@@ -48,10 +48,16 @@ function render(out) {
   }
   const selected = document.getElementById("selected");
   selected.replaceChildren();
+  const forms = Object.fromEntries(((report.after.metrics || {}).form_uncertainty || []).map((f) => [f.effect, f]));
+  const range = (ivs) => Object.entries(ivs || {}).map(([k, v]) => `${k} in [${v.map(text).join(", ")}]`).join("; ");
   for (const s of report.selected) {
     const li = document.createElement("li");
-    const iv = Object.entries(s.intervals || {}).map(([k, v]) => `${k} in [${v.map(text).join(", ")}]`);
-    li.textContent = `${s.effect}: ${params(s.parameters)}; 95%: ${iv.join("; ")}`;
+    const f = forms[s.effect];
+    const alt = f && Object.keys(f.estimates || {}).length
+      ? ` (statistical ${range(f.intervals_statistical)}; other forms of the law: ${Object.entries(f.estimates)
+          .map(([form, est]) => `${form} ${params(est)}`).join(", ")})`
+      : "";
+    li.textContent = `${s.effect}: ${params(s.parameters)}; 95% with the law's form uncertainty: ${range(s.intervals)}${alt}`;
     selected.appendChild(li);
   }
   if (!report.selected.length) selected.appendChild(Object.assign(document.createElement("li"), { textContent: "none" }));

@@ -34,6 +34,7 @@ MAX_CSV_BYTES = 20_000_000
 MAX_ROWS = 500_000
 MIN_TIMESERIES_ROWS = 64
 SAMPLE_RATE_HZ = Range(20.0, 20_000.0, "Hz")
+ANTI_ALIAS_HZ = Range(0.0, 10_000.0, "Hz")  # the sensor's anti-alias (causal Butterworth) cutoff
 GAP_FACTOR = 1.5  # a step longer than 1.5 nominal steps is a gap
 RATE_TOLERANCE = 0.01  # median step within 1% of 1/sample_rate_hz
 
@@ -177,6 +178,19 @@ def _check_sensor(sensor: Any) -> None:
     rate = sensor.get("sample_rate_hz")
     if not isinstance(rate, int | float) or not SAMPLE_RATE_HZ.low <= rate <= SAMPLE_RATE_HZ.high:
         raise DatasetError("sensor.sample_rate_hz", f"must be in {SAMPLE_RATE_HZ.describe()}")
+    aa = sensor.get("anti_alias_hz")
+    if aa is not None and (
+        not isinstance(aa, int | float) or not 0.0 < aa <= ANTI_ALIAS_HZ.high or aa > rate
+    ):
+        raise DatasetError(
+            "sensor.anti_alias_hz",
+            f"must be a cutoff in 0..{ANTI_ALIAS_HZ.high:g} Hz and at most sample_rate_hz",
+        )
+    order = sensor.get("anti_alias_order", 4)
+    if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 8:
+        raise DatasetError(
+            "sensor.anti_alias_order", "must be an integer 1..8 (a causal Butterworth filter)"
+        )
     if sensor.get("axes", "platform") != "platform":
         raise DatasetError(
             "sensor.axes", "must be 'platform' (x forward, y left, z up on the platform)"

@@ -1,10 +1,12 @@
 """Diagnosis of an accelerometer record: recalibrate, screen candidate effects, fit, accept.
 
-1. Simulate the same test with the full model (settled once, sim.loop.simulate); align in time
-   (trigger offset searched on the fitted segment); per-channel sensor bias is a nuisance fitted
-   with every model (closed form).
-2. Recalibrate first: the model's own uncertain parameters (stiffness ratio, tyre stiffness)
-   within their bounds; a parameter error is not a missing effect.
+1. Simulate the same test with the full model (settled once, sim.loop.simulate), through the
+   sensor's declared anti-alias filter, with its time-step error corrected by a half-step
+   simulation (correct_time_step, refreshed as the fit moves); align in time (trigger offset
+   searched on the fitted segment); per-channel sensor bias is a nuisance fitted with every
+   model (closed form).
+2. Recalibrate first: the model's own uncertain parameters (stiffness ratio, tyre stiffness and
+   damping) within their bounds; a parameter error is not a missing effect.
 3. Screen: every candidate is simulated once at its probe size; the residual it predicts
    (probe minus baseline) is scaled to best explain the residual (a first-order reduced model of
    the full model); the score is the fraction of the residual SSE it explains. In the first
@@ -17,9 +19,10 @@
    ACCEPT_DELTA_IC, (b) the held-out error falls with a 95 % interval above zero, and (c) a size
    parameter's 95 % interval excludes its null value and every estimate is plausible.
 5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
-6. Final fit: recalibration and the selected effects together; then each selected effect is
-   refitted under its law's stated alternative forms, and its interval widened to cover them
-   (form_uncertainty).
+6. Final fit: recalibration and the selected effects together (twice, the step correction
+   moved between); then each selected effect is refitted with the recalibration under its law's
+   stated alternative forms, its interval widened to cover them, and a form the data prefer
+   decisively adopted (form_uncertainty).
 
 Data are split in alternating 0.5 s blocks: even blocks are fitted, odd blocks are held out.
 The report lists the candidates selected first, then those that passed every check, then the
@@ -34,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import signal
 
 from sim.limits import InputError
 from sim.loop import fitting
@@ -66,8 +70,20 @@ ALIGN_RANGE_S = (-0.02, 0.06)
 RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal value
     ("stiffness_ratio_factor", "stiffness_ratio", 0.7, 1.4),
     ("wheel_stiffness_factor", "contacts.1.k_N_per_m_pow_e", 0.7, 1.4),
+    # the tyre's damping is as uncertain as its stiffness (Table 5 gives one value for both
+    # tyres and no source); left out, its error went into the stiffness factor (clean seeds 1-10,
+    # session 6: tyre-stiffness error -1.3..+3.5 %, high wherever the damping was low)
+    ("wheel_damping_factor", "contacts.1.cmax_N_s_per_m", 0.7, 1.4),
 )
+# the time-step correction extrapolates the fine-minus-coarse difference to the converged
+# response, with the first-order convergence measured on the curb record (session 8): 1 ms and
+# 0.5 ms against a 0.25 ms record gave stiffness-ratio errors of +1.46 % and +0.43 %, the 3 : 1
+# of first order; 2 x (fine - coarse) then aims at the step-free response
+STEP_EXTRAPOLATION = 2.0
 NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
+# final fits, each after moving the step correction to the last fit's point
+JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
+STEP_PASSES = 2
 NUISANCE = 3  # per-channel sensor bias
 STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
 
@@ -98,6 +114,8 @@ class Candidate:
     # under each of the law's stated alternative forms (form_uncertainty)
     intervals_statistical: dict[str, list[float]] = field(default_factory=dict)
     form_estimates: dict[str, dict[str, float]] = field(default_factory=dict)
+    form_ssr_fit: dict[str, float] = field(default_factory=dict)  # each form's fitted-block SSE
+    adopted_form: str = ""  # a form the data preferred decisively over the stated law
     base_effects: Effects = ()  # the already-selected effects its fit sits on
 
     def as_dict(self) -> dict[str, Any]:
@@ -130,7 +148,13 @@ class ResponseProblem:
         self.dataset = dataset
         cols = dataset.columns
         t = cols["t_s"] - cols["t_s"][0]
-        self.fs = float(dataset.meta["sensor"]["sample_rate_hz"])
+        sensor = dataset.meta["sensor"]
+        self.fs = float(sensor["sample_rate_hz"])
+        self.sensor_filter: tuple[float, int] | None = (
+            (float(sensor["anti_alias_hz"]), int(sensor.get("anti_alias_order", 4)))
+            if sensor.get("anti_alias_hz") is not None
+            else None
+        )
         raw = np.column_stack([cols[f"accel_{a}_m_per_s2"] for a in "xyz"])
         self.t = t
         self.meas = lowpass(raw, self.fs)
@@ -145,7 +169,9 @@ class ResponseProblem:
         self.weights = self._weights(raw)
         self.shift_s = 0.0
         self._raw: dict[Any, tuple[np.ndarray, np.ndarray, bool, str]] = {}
-        self._numerical: dict[tuple[float, ...], np.ndarray] = {}
+        self._numerical: dict[tuple[tuple[float, ...], Effects], np.ndarray] = {}
+        self._correction: np.ndarray | None = None
+        self.correction_at: dict[str, Any] | None = None
         self.simulations = 0
 
     def _weights(self, raw: np.ndarray) -> np.ndarray:
@@ -163,10 +189,10 @@ class ResponseProblem:
         data = self.base_params.to_dict()
         overrides: dict[str, Any] = {}
         for (_name, path, _lo, _hi), factor in zip(RECALIBRATION, recal, strict=True):
-            if path == "stiffness_ratio":
-                overrides[path] = data["stiffness_ratio"] * factor
-            else:
-                overrides[path] = data["contacts"]["1"]["k_N_per_m_pow_e"] * factor
+            node: Any = data
+            for key in path.split("."):
+                node = node[key]
+            overrides[path] = float(node) * factor
         params = self.base_params.with_overrides(overrides)
         for name, values in effects:
             effect, form = resolve(name)
@@ -178,24 +204,34 @@ class ResponseProblem:
         names = [p.name for p in effect.parameters_for("accelerometer")]
         return dict(zip(names, values, strict=True))
 
+    def _dynamic(self, effects: Effects) -> Effects:
+        return tuple((n, v) for n, v in effects if resolve(n)[0].kind != "sensor")
+
+    def _run(self, sim: ResponseSimulator, effects: Effects) -> SimulatedResponse:
+        context = EffectContext(tilt_stiffness=sim.tilt_stiffness)
+        elements: list[Any] = []
+        for name, values in effects:
+            effect, form = resolve(name)
+            if effect.kind == "elements":
+                elements += effect.elements(self.values_of(effect, values), context, form)
+        self.simulations += 1
+        return sim.run(elements)
+
     def _simulate(self, recal: tuple[float, ...], effects: Effects) -> tuple[Any, ...]:
-        dynamic = tuple((n, v) for n, v in effects if resolve(n)[0].kind != "sensor")
+        dynamic = self._dynamic(effects)
         key = (tuple(round(x, 10) for x in recal), dynamic)
         if key not in self._raw:
-            sim = self.cache.get(self.params_for(recal, dynamic))
-            context = EffectContext(tilt_stiffness=sim.tilt_stiffness)
-            elements: list[Any] = []
-            for name, values in dynamic:
-                effect, form = resolve(name)
-                if effect.kind == "elements":
-                    elements += effect.elements(self.values_of(effect, values), context, form)
-            out = sim.run(elements)
-            self.simulations += 1
-            self._raw[key] = (out.t_s, _anti_aliased(out), out.success, out.message)
+            out = self._run(self.cache.get(self.params_for(recal, dynamic)), dynamic)
+            self._raw[key] = (
+                out.t_s,
+                _anti_aliased(out, self.sensor_filter),
+                out.success,
+                out.message,
+            )
         return self._raw[key]
 
     def predict(self, recal: tuple[float, ...], effects: Effects) -> Prediction:
-        t_model, accel, ok, message = self._simulate(recal, effects)
+        t_model, accel, ok, message = self._model(recal, effects)
         for name, values in effects:
             effect, _form = resolve(name)
             if effect.kind == "sensor":
@@ -209,7 +245,7 @@ class ResponseProblem:
 
     def align(self, recal: tuple[float, ...], effects: Effects) -> float:
         """Trigger offset minimising the fitted residual (1 ms grid, then 0.1 ms)."""
-        t_model, accel, _ok, _msg = self._simulate(recal, effects)
+        t_model, accel, _ok, _msg = self._model(recal, effects)
 
         def cost(shift: float) -> float:
             r = self.residual(self._on_grid(t_model, accel, shift), self.fit_mask)
@@ -221,25 +257,67 @@ class ResponseProblem:
         self.shift_s = float(fine[int(np.argmin([cost(s) for s in fine]))])
         return self.shift_s
 
+    def _step_delta(self, recal: tuple[float, ...], effects: Effects = ()) -> np.ndarray:
+        """The model's time-step error on its own time grid: the model at half the step minus
+        the same at the fit's step (both through the sensor's filter)."""
+        dynamic = self._dynamic(effects)
+        key = (tuple(round(x, 10) for x in recal), dynamic)
+        if key not in self._numerical:
+            fine = ResponseSimulator(
+                self.cache.test,
+                self.params_for(recal, dynamic),
+                self.cache.speed,
+                self.cache.dt / 2,
+                self.cache.duration,
+            )
+            try:
+                out = self._run(fine, dynamic)
+            finally:
+                fine.close()
+            t_model, coarse, ok, _msg = self._simulate(recal, dynamic)
+            if not (ok and out.success):
+                self._numerical[key] = np.zeros_like(coarse)
+            else:
+                filtered = _anti_aliased(out, self.sensor_filter)
+                self._numerical[key] = (
+                    np.column_stack([np.interp(t_model, out.t_s, filtered[:, i]) for i in range(3)])
+                    - coarse
+                )
+        return self._numerical[key]
+
+    def correct_time_step(self, recal: tuple[float, ...] | None, effects: Effects = ()) -> None:
+        """Add the time-step error at (`recal`, `effects`) to every later prediction (None:
+        stop). An additive multi-fidelity correction: the step error changes little over the
+        parameters' range, so the fit at 1 ms then targets the step-free response, at one fine
+        simulation's cost. Without it the fit at 1 ms bends the recalibration to mimic the step
+        error (clean curb seed 1 against a 0.25 ms record: stiffness-ratio factor 1.0153 for a
+        true 1.0007; corrected 0.9983). The effects' own step error (a gap's sharp corners) is
+        included once they are known (the diagnosis refreshes the correction as it selects)."""
+        self._correction = (
+            None if recal is None else STEP_EXTRAPOLATION * self._step_delta(recal, effects)
+        )
+        self.correction_at = (
+            None
+            if recal is None
+            else {"recalibration_factors": list(recal), "effects": [list(e) for e in effects]}
+        )
+
+    def _model(self, recal: tuple[float, ...], effects: Effects) -> tuple[Any, ...]:
+        t_model, accel, ok, message = self._simulate(recal, effects)
+        if self._correction is not None and ok and accel.shape == self._correction.shape:
+            accel = accel + self._correction
+        return t_model, accel, ok, message
+
     def numerical_error(self, recal: tuple[float, ...]) -> np.ndarray:
         """The model's own time-step error on the record's grid: the recalibrated model at half
         the step minus the model at the fit's step (same alignment), weighted as the residual.
         An effect whose signature is not larger than this cannot be told from it."""
-        key = tuple(round(x, 10) for x in recal)
-        if key not in self._numerical:
-            params = self.params_for(recal, ())
-            fine = ResponseSimulator(
-                self.cache.test, params, self.cache.speed, self.cache.dt / 2, self.cache.duration
-            )
-            try:
-                out = fine.run()
-            finally:
-                fine.close()
-            self.simulations += 1
-            coarse = self.predict(recal, ()).accel
-            fine_grid = self._on_grid(out.t_s, _anti_aliased(out), self.shift_s)
-            self._numerical[key] = (fine_grid - coarse) * self.weights
-        return self._numerical[key]
+        t_model, coarse, _ok, _msg = self._simulate(recal, ())
+        delta = self._step_delta(recal)
+        return (
+            self._on_grid(t_model, coarse + delta, self.shift_s)
+            - self._on_grid(t_model, coarse, self.shift_s)
+        ) * self.weights
 
     def aligned_residual(self, recal: tuple[float, ...], effects: Effects) -> np.ndarray:
         """The fitted blocks' residual with the trigger offset profiled out (re-aligned for
@@ -335,13 +413,27 @@ def _stiffness_start(problem: ResponseProblem, effects: Effects, low: float, hig
     return best
 
 
-def _anti_aliased(out: SimulatedResponse) -> np.ndarray:
-    """A simulated record's specific force low-passed at the simulation's own rate, before it is
-    sampled on the record's grid, as a real accelerometer's anti-alias filter does:
-    point-sampling the impact's content above the Nyquist rate folds it into the fitted band."""
+def _anti_aliased(out: SimulatedResponse, sensor_filter: tuple[float, int] | None) -> np.ndarray:
+    """A simulated record's specific force filtered at the simulation's own rate before it is
+    sampled on the record's grid, as the accelerometer's anti-alias filter does: point-sampling
+    the impact's content above the Nyquist rate folds it into the fitted band.
+
+    With the record's filter declared (`sensor.anti_alias_hz`, `sensor.anti_alias_order`), the
+    model goes through that same causal Butterworth filter, started at rest on the first sample.
+    Its phase lag is not a constant delay on the impact's broadband transient, and modelling it
+    with a zero-phase 20 Hz filter left a structured z residual during the impact that the tyre
+    stiffness then bent to absorb (session 8, clean curb seed 1 at the generator's own step:
+    SSE 4495 at the true parameters with the zero-phase filter, 675 with the declared one; the
+    tyre stiffness factor fitted 1.062 for a true 1.027). Undeclared: zero-phase at 20 Hz."""
     if not out.success:
         return out.accel_m_per_s2
-    return lowpass(out.accel_m_per_s2, 1.0 / float(np.median(np.diff(out.t_s))))
+    fs = 1.0 / float(np.median(np.diff(out.t_s)))
+    accel = out.accel_m_per_s2
+    if sensor_filter is None or sensor_filter[0] >= 0.45 * fs:
+        return lowpass(accel, fs)
+    cutoff_hz, order = sensor_filter
+    sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
+    return signal.sosfilt(sos, accel - accel[0], axis=0) + accel[0]
 
 
 def _failed(problem: ResponseProblem) -> np.ndarray:
@@ -577,7 +669,13 @@ def joint_fit(
 
     x0 = np.array([*factors, *(v for _n, vals in effects for v in vals)])
     fit = fitting.bounded_fit(
-        fun, x0, np.array(low), np.array(high), problem.n_eff_ratio, step=0.02, max_nfev=max_nfev
+        fun,
+        x0,
+        np.array(low),
+        np.array(high),
+        problem.n_eff_ratio,
+        step=JOINT_STEP,
+        max_nfev=max_nfev,
     )
     new_factors, new_effects = unpack(fit.values)
     params, intervals, i = [], [], nrec
@@ -601,38 +699,65 @@ def form_uncertainty(
     factors: tuple[float, ...],
     effects: Effects,
     selected: list[Candidate],
-) -> None:
-    """Widen each selected effect's intervals by its law's form uncertainty.
+) -> tuple[tuple[float, ...], Effects, np.ndarray | None]:
+    """Widen each selected effect's intervals by its law's form uncertainty, and adopt a form
+    the data prefer decisively.
 
     The statistical interval says how well the data pin the parameter *of this law*; when the
     true law has another shape (sharper edges, a static friction peak, a laminar share), the
     estimate moves by more than that (session 6 benchmark: the truth inside 29 of 80 intervals,
     tyre hysteresis 30-40 % low with +-14 % intervals). The effect is refitted under each of its
-    stated alternative forms (CandidateEffect.forms), the model's recalibration and the other
-    effects held; the reported interval is the hull of the statistical interval and the same
-    interval moved to each form's estimate."""
+    stated alternative forms (CandidateEffect.forms), together with the model's recalibration
+    and the other effects (joint_fit), since a different law trades differently against the
+    stiffnesses (session 8: with the recalibration held, the tyre's Iwan form fitted below the
+    tanh law; at the true parameters it leaves an SSE of 1193 against the tanh law's 5365); the
+    reported interval is the hull of the statistical interval and the same interval moved to
+    each form's estimate.
+
+    A form whose fit improves the information criterion over the stated law's by more than the
+    acceptance margin (same parameter count, so by the SSE alone) is adopted: its estimate is
+    reported and the model after is its fit. Returns the factors, effects and prediction after
+    (the prediction None when no form was adopted)."""
     shift = problem.shift_s
+    adopted_pred: np.ndarray | None = None
+    r = problem.aligned_residual(factors, effects)  # the stated laws' fit, for comparison
+    best_ssr = float(r @ r)
+    ratio = problem.n_eff_ratio(r)
     for i, cand in enumerate(selected):
         effect = LIBRARY[cand.effect]
+        cand.form_ssr_fit["stated"] = best_ssr
         cand.intervals_statistical = {k: list(v) for k, v in cand.intervals.items()}
         if not effect.forms:
             continue
         plist = effect.parameters_for("accelerometer")
-        others = effects[:i] + effects[i + 1 :]
         widened = {k: list(v) for k, v in cand.intervals.items()}
+        start = (factors, effects)
         for form in effect.forms:
-            fit = _fit_effect(
-                problem, factors, others, f"{cand.effect}/{form}", list(effects[i][1])
-            )
-            estimate = {p.name: float(v) for p, v in zip(plist, fit.values, strict=True)}
+            name = f"{cand.effect}/{form}"
+            form_effects = (*start[1][:i], (name, start[1][i][1]), *start[1][i + 1 :])
+            problem.correct_time_step(start[0], form_effects)
+            fit = joint_fit(problem, start[0], form_effects)
+            estimate = {p.name: float(fit.parameters[i][p.name]) for p in plist}
             cand.form_estimates[form] = estimate
+            cand.form_ssr_fit[form] = fit.ssr_fit
             for p in plist:
                 lo, hi = cand.intervals_statistical[p.name]
                 centre = cand.parameters[p.name]
                 widened[p.name][0] = min(widened[p.name][0], estimate[p.name] - (centre - lo))
                 widened[p.name][1] = max(widened[p.name][1], estimate[p.name] + (hi - centre))
+            n = len(problem.residual(fit.pred, problem.fit_mask))
+            delta_ic = n * ratio * math.log(max(fit.ssr_fit, 1e-300) / best_ssr)
+            if delta_ic < ACCEPT_DELTA_IC:
+                factors, effects, best_ssr = fit.factors, fit.effects, fit.ssr_fit
+                adopted_pred, cand.adopted_form = fit.pred, form
+                shift = fit.shift_s
+        if cand.adopted_form:
+            form = cand.adopted_form
+            cand.parameters = dict(cand.form_estimates[form])
         cand.intervals = widened
+    problem.correct_time_step(factors, effects)
     problem.shift_s = shift
+    return factors, effects, adopted_pred
 
 
 def _nominal_start(problem: ResponseProblem, effects: Effects) -> tuple[tuple[float, ...], Effects]:
@@ -701,12 +826,15 @@ def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float
 
 
 def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
+    problem.correct_time_step(NOMINAL)
     nominal_shift = problem.align(NOMINAL, ())
     nominal_pred = problem.predict(NOMINAL, ())
     if not nominal_pred.success:
         raise RuntimeError(f"baseline simulation failed: {nominal_pred.message}")
     recal = recalibrate(problem, ())
     factors = recal["factors"]
+    if factors != NOMINAL:  # the step error of the recalibrated model, from here on
+        problem.correct_time_step(factors)
     problem.align(factors, ())
     base = problem.predict(factors, ()).accel
     base_metrics = response_metrics(problem.meas - problem.bias(base), base, problem.fs)
@@ -718,6 +846,13 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     for _round in range(MAX_EFFECTS):
         if selected and problem.error(current, problem.fit_mask) <= STOP_NRMSE:
             break
+        if effects:  # the step correction now includes the effects found (their own step error)
+            problem.correct_time_step(factors, effects)
+            problem.align(factors, effects)
+            current = problem.predict(factors, effects).accel
+            current_metrics = response_metrics(
+                problem.meas - problem.bias(current), current, problem.fs
+            )
         exclude = {c.effect for c in selected}
         screened = screen(problem, factors, effects, current, current_metrics, exclude)
         nominal_effects = None
@@ -768,23 +903,34 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             problem.meas - problem.bias(current), current, problem.fs
         )
     if selected:  # final fit: recalibration and the selected effects together (full model)
-        sequential_shift = problem.shift_s
         # starts: the sequential fit and, unless that already sits on the nominal model, the
-        # effects refitted on it; the lower SSE on the fitted blocks wins
-        starts = [(factors, effects)]
-        if factors != NOMINAL:
-            starts.append(_nominal_start(problem, effects))
-        best_fit = min((joint_fit(problem, *start) for start in starts), key=lambda f: f.ssr_fit)
-        if _heldout(problem, base, best_fit.pred)["improvement_ci95"][0] <= 0.0:
-            # the joint refit lost the held-out improvement: keep the sequential fit (joint_fit
-            # changes nothing but the alignment)
-            problem.shift_s = sequential_shift
-        else:
+        # effects refitted on it; the lower SSE on the fitted blocks wins. Then, as often as
+        # STEP_PASSES says, the step correction is moved to the fit's point and the fit repeated
+        # from there: a gap's step error depends on the gap (clearance seed 2: SSE at the true
+        # parameters 5627 with the step correction of the model without the gap, 802 with it)
+        for step_pass in range(STEP_PASSES):
+            problem.correct_time_step(factors, effects)
+            problem.align(factors, effects)
+            current = problem.predict(factors, effects).accel
+            sequential_shift = problem.shift_s
+            starts = [(factors, effects)]
+            if step_pass == 0 and factors != NOMINAL:
+                starts.append(_nominal_start(problem, effects))
+            best_fit = min(
+                (joint_fit(problem, *start) for start in starts), key=lambda f: f.ssr_fit
+            )
+            if _heldout(problem, base, best_fit.pred)["improvement_ci95"][0] <= 0.0:
+                # the joint refit lost the held-out improvement: keep the sequential fit
+                # (joint_fit changes nothing but the alignment)
+                problem.shift_s = sequential_shift
+                break
             factors, effects, current = best_fit.factors, best_fit.effects, best_fit.pred
             problem.shift_s = best_fit.shift_s
             for cand, p, iv in zip(selected, best_fit.parameters, best_fit.intervals, strict=True):
                 cand.parameters, cand.intervals = p, iv
-        form_uncertainty(problem, factors, effects, selected)
+        factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
+        if adopted is not None:
+            current = adopted
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs
         )
@@ -854,6 +1000,8 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                         "effect": c.effect,
                         "forms": LIBRARY[c.effect].forms,
                         "estimates": c.form_estimates,
+                        "ssr_fit": c.form_ssr_fit,
+                        "adopted_form": c.adopted_form or None,
                         "intervals_statistical": c.intervals_statistical,
                         "intervals": c.intervals,
                         "interval_excludes_null": _excludes_null(
@@ -864,6 +1012,20 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                 ],
                 "simulations": problem.simulations,
                 "settles": problem.cache.settles,
+                "time_step_correction": {
+                    "fine_time_step_s": problem.cache.dt / 2,
+                    "extrapolation": STEP_EXTRAPOLATION,
+                    "at": problem.correction_at,
+                },
+                "sensor_filter": (
+                    None
+                    if problem.sensor_filter is None
+                    else {
+                        "kind": "causal Butterworth",
+                        "cutoff_hz": problem.sensor_filter[0],
+                        "order": problem.sensor_filter[1],
+                    }
+                ),
                 "wall_s": time.perf_counter() - started,
                 "provenance": {k: v for k, v in prov.items() if k != "params"},
             },

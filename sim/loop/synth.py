@@ -1,7 +1,8 @@
 """Synthetic measurements with an undeclared effect (`scissorlift synth`), for testing the loop.
 
 To avoid fitting the generator with itself, the generator differs from what the diagnosis fits:
-- the full model at a finer step (0.5 ms instead of 1 ms);
+- the full model at a finer step (0.25 ms; the diagnosis runs at 1 ms and corrects its step
+  error with a 0.5 ms simulation, so the generator is finer than either);
 - higher-fidelity effect laws (sim.loop.elements: hard gap, LuGre, Dahl, exact gas law, a
   stiffening secondary mode, a three-axis sensor rotation, a mass offset that also moves the CM);
 - nominal parameters perturbed by a few percent (stiffness ratio, tyre stiffness and damping);
@@ -29,9 +30,10 @@ from sim.loop.effects import LIBRARY, rotate_sensor
 from sim.loop.simulate import ResponseSimulator
 from sim.params import LiftParams
 
-GENERATOR_TIME_STEP_S = 5e-4
+GENERATOR_TIME_STEP_S = 2.5e-4  # a quarter of the diagnosis step, finer than its 0.5 ms correction
 SAMPLE_RATE_HZ = 200.0
 ANTI_ALIAS_HZ = 80.0
+ANTI_ALIAS_ORDER = 4  # causal Butterworth, declared in the dataset's sensor block
 NOISE_M_PER_S2 = 0.02
 BIAS_M_PER_S2 = 0.03
 LSB_M_PER_S2 = 4 * 9.80665 / 4096  # 12 bits over +-2 g
@@ -169,7 +171,7 @@ def synthesize(
             angles += (v["roll_rad"], v["pitch_rad"], math.radians(0.5))
     accel = rotate_sensor(accel, *angles)
     fs_sim = 1.0 / GENERATOR_TIME_STEP_S
-    sos = signal.butter(4, ANTI_ALIAS_HZ, fs=fs_sim, output="sos")
+    sos = signal.butter(ANTI_ALIAS_ORDER, ANTI_ALIAS_HZ, fs=fs_sim, output="sos")
     accel = signal.sosfilt(sos, accel - accel[0], axis=0) + accel[0]
     trigger_s = float(rng.uniform(0.0, 0.01))
     n = int(duration_s * SAMPLE_RATE_HZ)
@@ -186,7 +188,7 @@ def synthesize(
     meta = {
         "kind": "accelerometer",
         "title": f"synthetic {test} test, seed {seed}",
-        "source": "scissorlift synth (full model at 0.5 ms with an undeclared effect and a "
+        "source": "scissorlift synth (full model at 0.25 ms with an undeclared effect and a "
         "sensor model); see docs/loop.md",
         "conditions": {
             "test": test,
@@ -200,6 +202,7 @@ def synthesize(
             "sample_rate_hz": SAMPLE_RATE_HZ,
             "axes": "platform",
             "anti_alias_hz": ANTI_ALIAS_HZ,
+            "anti_alias_order": ANTI_ALIAS_ORDER,
             "resolution_m_per_s2": LSB_M_PER_S2,
         },
     }

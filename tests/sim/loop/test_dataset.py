@@ -17,6 +17,13 @@ from sim.loop.dataset import DatasetError, load_dataset, parse_dataset, write_da
 MEASURED = Path(str(resources.files("sim").joinpath("data", "measured")))
 
 
+_SENSOR = {
+    "location_on_platform_m": [0, 0, 0],
+    "orientation_rpy_deg": [0, 0, 0],
+    "sample_rate_hz": 200,
+}
+
+
 def accel_meta(**over):
     meta = {
         "format": "scissorlift.measured",
@@ -101,6 +108,18 @@ BAD = [
     ("test", accel_meta(conditions={"test": "ramp", "speed_m_per_s": 0.29}), accel_csv(), "test"),
     ("speed", accel_meta(conditions={"test": "curb", "speed_m_per_s": 9}), accel_csv(), "speed"),
     ("sensor", accel_meta(sensor={"sample_rate_hz": 200}), accel_csv(), "sensor.location"),
+    (
+        "anti-alias above the rate",
+        accel_meta(sensor={**_SENSOR, "anti_alias_hz": 500}),
+        accel_csv(),
+        "sensor.anti_alias_hz",
+    ),
+    (
+        "anti-alias order",
+        accel_meta(sensor={**_SENSOR, "anti_alias_hz": 80, "anti_alias_order": 2.5}),
+        accel_csv(),
+        "sensor.anti_alias_order",
+    ),
     ("path", accel_meta(channels={"file": "../etc/passwd"}), accel_csv(), "channels.file"),
     ("fields", accel_meta(), accel_csv(edit=lambda r: r[12].append("1")), "row 13"),
 ]

@@ -116,9 +116,15 @@ def test_a_stiffness_error_is_not_blamed_on_missing_physics(tmp: Path):
     assert report["selected"] == []
     assert report["verdict"] != "effect_found"
     recal = report["baseline"]["metrics"]["recalibration"]
-    assert set(recal["parameters"]) == {"stiffness_ratio_factor", "wheel_stiffness_factor"}
-    # the recalibrated factor itself is not asserted: at 1 ms the vertical channel's time-step
-    # discrepancy outweighs the pitch channel's preference for ~1.08 (docs/loop.md)
+    assert set(recal["parameters"]) == {
+        "stiffness_ratio_factor",
+        "wheel_stiffness_factor",
+        "wheel_damping_factor",
+    }
+    # the error is recovered: until session 8 the 1 ms model's step error, and the sensor's
+    # filter modelled as zero-phase, outweighed the pitch channel's preference for the truth
+    true_factor = truth["parameter_factors"]["stiffness_ratio"]
+    assert recal["parameters"]["stiffness_ratio_factor"] == pytest.approx(true_factor, rel=0.01)
 
 
 def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):

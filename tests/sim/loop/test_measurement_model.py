@@ -1,0 +1,94 @@
+"""The diagnosis's model of the measurement: the sensor's declared filter and the time-step
+correction, checked against a synthetic record whose parameters are known (the generator runs
+at a quarter of the diagnosis's step and filters through the declared anti-alias filter)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sim.loop import diagnose
+from sim.loop.dataset import load_dataset
+from sim.loop.simulate import ResponseSimulator
+from sim.loop.synth import synthesize
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def clean(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, tuple[float, ...]]:
+    out = tmp_path_factory.mktemp("clean") / "none_1"
+    path = synthesize("curb", "none", 1, out, duration_s=4.0)
+    f = json.loads((out / "truth.json").read_text())["parameter_factors"]
+    names = [n for n, *_r in diagnose.RECALIBRATION]
+    assert names == ["stiffness_ratio_factor", "wheel_stiffness_factor", "wheel_damping_factor"]
+    true = (f["stiffness_ratio"], f["wheel_stiffness_factor"], f["wheel_damping_factor"])
+    return path, true
+
+
+def _sse(problem: diagnose.ResponseProblem, factors: tuple[float, ...]) -> float:
+    r = problem.aligned_residual(factors, ())
+    return float(r @ r)
+
+
+def test_the_declared_filter_and_the_step_correction_each_bring_the_model_to_the_record(clean):
+    """At the true parameters the residual should be the sensor's noise and little else. The
+    zero-phase stand-in for the sensor's filter, and the 1 ms step, each leave a structured
+    residual on the impact; modelling the filter and correcting the step each remove most of
+    it (session 8, seed 1, 6 s: SSE 4495 -> 1398 -> about 700)."""
+    path, true = clean
+    dataset = load_dataset(path)
+    problem = diagnose.ResponseProblem(dataset)
+    try:
+        declared = _sse(problem, true)
+        problem.correct_time_step(true)
+        corrected = _sse(problem, true)
+        problem.correct_time_step(None)
+        problem.sensor_filter = None
+        problem._raw.clear()
+        zero_phase = _sse(problem, true)
+    finally:
+        problem.close()
+    print("SSE", zero_phase, declared, corrected)
+    assert declared < 0.6 * zero_phase
+    assert corrected < 0.7 * declared
+
+
+def test_the_step_error_is_first_order_as_the_correction_assumes(clean):
+    """The correction extrapolates 2 x (half step - step) to the step-free response, which is
+    right for a first-order integrator. Simulated at 1, 0.5 and 0.25 ms (the record's
+    parameters, 3 s, through the sensor's filter), the errors against 0.25 ms must stand near
+    (1 - 1/4) : (1/2 - 1/4) = 3 : 1, and the step-free response extrapolated from 1 and 0.5 ms
+    must agree with the one extrapolated from 0.5 and 0.25 ms far better than 1 ms agrees with
+    0.25 ms (session 8: rms 0.068 and 0.024 m/s^2, ratio 2.86)."""
+    path, true = clean
+    problem = diagnose.ResponseProblem(load_dataset(path))
+    params = problem.params_for(true, ())
+    sensor_filter = problem.sensor_filter
+    problem.close()
+    grid = np.arange(0.0, 3.0, 1e-3)
+    runs = {}
+    for dt in (1e-3, 5e-4, 2.5e-4):
+        sim = ResponseSimulator("curb", params, 0.29, dt, 3.1)
+        try:
+            out = sim.run()
+        finally:
+            sim.close()
+        assert out.success
+        a = diagnose._anti_aliased(out, sensor_filter)
+        runs[dt] = np.column_stack([np.interp(grid, out.t_s, a[:, i]) for i in range(3)])
+    ref = runs[2.5e-4]
+
+    def rms(x: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(x[:, [0, 2]] ** 2)))  # x and z: y is ~0 by symmetry
+
+    e1, e2 = rms(runs[1e-3] - ref), rms(runs[5e-4] - ref)
+    limit_coarse = 2.0 * runs[5e-4] - runs[1e-3]
+    limit_fine = 2.0 * ref - runs[5e-4]
+    disagreement = rms(limit_coarse - limit_fine)
+    print("rms step errors", e1, e2, disagreement)
+    assert 2.2 < e1 / e2 < 4.0
+    assert disagreement < 0.4 * e1
