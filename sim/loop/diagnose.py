@@ -726,6 +726,7 @@ def form_uncertainty(
     for i, cand in enumerate(selected):
         effect = LIBRARY[cand.effect]
         cand.form_ssr_fit["stated"] = best_ssr
+        cand.form_estimates["stated"] = dict(cand.parameters)
         cand.intervals_statistical = {k: list(v) for k, v in cand.intervals.items()}
         if not effect.forms:
             continue
@@ -734,8 +735,14 @@ def form_uncertainty(
         start = (factors, effects)
         for form in effect.forms:
             name = f"{cand.effect}/{form}"
-            form_effects = (*start[1][:i], (name, start[1][i][1]), *start[1][i + 1 :])
-            problem.correct_time_step(start[0], form_effects)
+            others = start[1][:i] + start[1][i + 1 :]
+            problem.correct_time_step(start[0], (*others, (name, start[1][i][1])))
+            # the form's own parameters first (cheap, and it moves them: a joint fit started at
+            # the stated law's optimum could end where it began, its first steps rejected),
+            # then everything together from there
+            own = _fit_effect(problem, start[0], others, name, list(start[1][i][1]))
+            own_values = tuple(float(v) for v in own.values)
+            form_effects = (*start[1][:i], (name, own_values), *start[1][i + 1 :])
             fit = joint_fit(problem, start[0], form_effects)
             estimate = {p.name: float(fit.parameters[i][p.name]) for p in plist}
             cand.form_estimates[form] = estimate
@@ -927,6 +934,26 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             factors, effects, current = best_fit.factors, best_fit.effects, best_fit.pred
             problem.shift_s = best_fit.shift_s
             for cand, p, iv in zip(selected, best_fit.parameters, best_fit.intervals, strict=True):
+                cand.parameters, cand.intervals = p, iv
+        # an effect added in a later round whose size the final fit no longer tells from zero
+        # is dropped, and the others refitted without it (quadratic damping seed 3, session 8:
+        # a second-round gap of 1.7e-6 rad, final 95 % interval -7.6e-6..1.1e-5, was kept)
+        unsure = [
+            i
+            for i, cand in enumerate(selected)
+            if i > 0
+            and not _excludes_null(
+                LIBRARY[cand.effect].parameters_for("accelerometer"), cand.intervals
+            )
+        ]
+        if unsure:
+            selected = [c for i, c in enumerate(selected) if i not in unsure]
+            effects = tuple(e for i, e in enumerate(effects) if i not in unsure)
+            problem.correct_time_step(factors, effects)
+            refit = joint_fit(problem, factors, effects)
+            factors, effects, current = refit.factors, refit.effects, refit.pred
+            problem.shift_s = refit.shift_s
+            for cand, p, iv in zip(selected, refit.parameters, refit.intervals, strict=True):
                 cand.parameters, cand.intervals = p, iv
         factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
         if adopted is not None:

@@ -72,26 +72,36 @@ def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict])
     factors = report["after"]["metrics"]["recalibration_factors"]
     assert factors["stiffness_ratio_factor"] == pytest.approx(1.0, abs=0.04)  # truth: 1.0075
     true_gap = truth["effects"][0]["parameters"]["gap_rad"]
-    # the size is right to within the model-form bias (hard gap and 0.5 ms in the generator,
-    # rounded gap and 1 ms in the fit: about -20 to -35 %, docs/loop.md); the 95 % interval is
-    # statistical only and does not cover that bias, so it is not asserted to contain the truth
-    assert 0.5 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.5 * true_gap
+    # since session 8 (the sensor's filter and the step error modelled) within a few per cent
+    assert 0.9 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.1 * true_gap
 
 
 def test_the_interval_carries_the_form_uncertainty(clearance_case: tuple[dict, dict]):
-    """The gap is refitted with sharper and more gradual edges (docs/loop.md, step 6b); the
-    reported interval covers the statistical one moved to each form's estimate."""
-    report, _truth = clearance_case
+    """The gap is refitted with sharper and more gradual edges, each with the recalibration
+    (docs/loop.md, step 6b); the reported interval covers the statistical one moved to each
+    form's estimate, and a form that fits decisively better is the one reported."""
+    report, truth = clearance_case
     (forms,) = report["after"]["metrics"]["form_uncertainty"]
-    assert forms["effect"] == "clearance" and set(forms["estimates"]) == {"sharp", "gradual"}
+    assert forms["effect"] == "clearance"
+    assert set(forms["estimates"]) == {"stated", "sharp", "gradual"} == set(forms["ssr_fit"])
     lo, hi = report["selected"][0]["intervals"]["gap_rad"]
     slo, shi = forms["intervals_statistical"]["gap_rad"]
     assert lo <= slo < shi <= hi
-    gap = report["selected"][0]["parameters"]["gap_rad"]
-    for estimate in forms["estimates"].values():
-        assert estimate["gap_rad"] != gap  # each form was fitted, and moved the estimate
-        assert lo <= estimate["gap_rad"] - (gap - slo) and estimate["gap_rad"] + (shi - gap) <= hi
+    stated = forms["estimates"]["stated"]["gap_rad"]
+    for form in ("sharp", "gradual"):
+        estimate = forms["estimates"][form]["gap_rad"]
+        assert estimate != stated  # each form was fitted, and moved the estimate
+        assert lo <= estimate - (stated - slo) and estimate + (shi - stated) <= hi
+    reported = report["selected"][0]["parameters"]["gap_rad"]
+    adopted = forms["adopted_form"]
+    if adopted is None:
+        assert reported == stated
+    else:  # adopted only for a decisively lower SSE on the fitted blocks
+        assert reported == forms["estimates"][adopted]["gap_rad"]
+        assert forms["ssr_fit"][adopted] < forms["ssr_fit"]["stated"]
     assert forms["interval_excludes_null"] is True
+    # the truth (a hard gap, at 0.25 ms, with perturbed parameters) is inside the interval
+    assert lo <= truth["effects"][0]["parameters"]["gap_rad"] <= hi
 
 
 def test_an_effect_absorbed_by_recalibration_is_still_fitted(tmp: Path):
