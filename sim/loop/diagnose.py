@@ -37,13 +37,13 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from sim.limits import InputError
 from sim.loop import fitting
 from sim.loop.dataset import Dataset
 from sim.loop.effects import LIBRARY, CandidateEffect, EffectContext, Parameter, resolve
 from sim.loop.residual import band, effective_samples, lowpass, response_metrics
+from sim.loop.residual import sensor_filter as residual_sensor_filter
 from sim.loop.simulate import ResponseSimulator, SimulatedResponse, SimulatorCache
 from sim.params import LiftParams
 from sim.provenance import provenance
@@ -81,9 +81,8 @@ RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal v
 # of first order; 2 x (fine - coarse) then aims at the step-free response
 STEP_EXTRAPOLATION = 2.0
 NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
-# final fits, each after moving the step correction to the last fit's point
 JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
-STEP_PASSES = 2
+STEP_PASSES = 2  # final fits, each after moving the step correction to the last fit's point
 NUISANCE = 3  # per-channel sensor bias
 STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
 
@@ -302,6 +301,12 @@ class ResponseProblem:
             else {"recalibration_factors": list(recal), "effects": [list(e) for e in effects]}
         )
 
+    def recorrected(self, recal: tuple[float, ...], effects: Effects) -> np.ndarray:
+        """Move the step correction to (`recal`, `effects`), re-align, and predict there."""
+        self.correct_time_step(recal, effects)
+        self.align(recal, effects)
+        return self.predict(recal, effects).accel
+
     def _model(self, recal: tuple[float, ...], effects: Effects) -> tuple[Any, ...]:
         t_model, accel, ok, message = self._simulate(recal, effects)
         if self._correction is not None and ok and accel.shape == self._correction.shape:
@@ -431,9 +436,7 @@ def _anti_aliased(out: SimulatedResponse, sensor_filter: tuple[float, int] | Non
     accel = out.accel_m_per_s2
     if sensor_filter is None or sensor_filter[0] >= 0.45 * fs:
         return lowpass(accel, fs)
-    cutoff_hz, order = sensor_filter
-    sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
-    return signal.sosfilt(sos, accel - accel[0], axis=0) + accel[0]
+    return residual_sensor_filter(accel, fs, *sensor_filter)
 
 
 def _failed(problem: ResponseProblem) -> np.ndarray:
@@ -752,15 +755,13 @@ def form_uncertainty(
                 centre = cand.parameters[p.name]
                 widened[p.name][0] = min(widened[p.name][0], estimate[p.name] - (centre - lo))
                 widened[p.name][1] = max(widened[p.name][1], estimate[p.name] + (hi - centre))
-            n = len(problem.residual(fit.pred, problem.fit_mask))
-            delta_ic = n * ratio * math.log(max(fit.ssr_fit, 1e-300) / best_ssr)
+            delta_ic = len(r) * ratio * math.log(max(fit.ssr_fit, 1e-300) / best_ssr)
             if delta_ic < ACCEPT_DELTA_IC:
                 factors, effects, best_ssr = fit.factors, fit.effects, fit.ssr_fit
                 adopted_pred, cand.adopted_form = fit.pred, form
                 shift = fit.shift_s
         if cand.adopted_form:
-            form = cand.adopted_form
-            cand.parameters = dict(cand.form_estimates[form])
+            cand.parameters = dict(cand.form_estimates[cand.adopted_form])
         cand.intervals = widened
     problem.correct_time_step(factors, effects)
     problem.shift_s = shift
@@ -854,9 +855,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         if selected and problem.error(current, problem.fit_mask) <= STOP_NRMSE:
             break
         if effects:  # the step correction now includes the effects found (their own step error)
-            problem.correct_time_step(factors, effects)
-            problem.align(factors, effects)
-            current = problem.predict(factors, effects).accel
+            current = problem.recorrected(factors, effects)
             current_metrics = response_metrics(
                 problem.meas - problem.bias(current), current, problem.fs
             )
@@ -916,9 +915,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         # from there: a gap's step error depends on the gap (clearance seed 2: SSE at the true
         # parameters 5627 with the step correction of the model without the gap, 802 with it)
         for step_pass in range(STEP_PASSES):
-            problem.correct_time_step(factors, effects)
-            problem.align(factors, effects)
-            current = problem.predict(factors, effects).accel
+            current = problem.recorrected(factors, effects)
             sequential_shift = problem.shift_s
             starts = [(factors, effects)]
             if step_pass == 0 and factors != NOMINAL:

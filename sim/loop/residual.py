@@ -29,6 +29,13 @@ def lowpass(y: np.ndarray, fs: float, cutoff_hz: float = BAND_HZ[1]) -> np.ndarr
     return signal.sosfiltfilt(sos, y, axis=0)
 
 
+def sensor_filter(y: np.ndarray, fs: float, cutoff_hz: float, order: int) -> np.ndarray:
+    """A sensor's causal Butterworth anti-alias filter, started at rest on the first sample (as
+    a device switched on before the test is): the generator's and the diagnosis's model of it."""
+    sos = signal.butter(order, cutoff_hz, fs=fs, output="sos")
+    return signal.sosfilt(sos, y - y[0], axis=0) + y[0]
+
+
 def band(y: np.ndarray, fs: float) -> np.ndarray:
     sos = signal.butter(2, BAND_HZ, btype="bandpass", fs=fs, output="sos")
     return signal.sosfiltfilt(sos, y - np.mean(y, axis=0), axis=0)

@@ -21,12 +21,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from sim.limits import InputError
 from sim.loop import elements
 from sim.loop.dataset import write_dataset
 from sim.loop.effects import LIBRARY, rotate_sensor
+from sim.loop.residual import sensor_filter
 from sim.loop.simulate import ResponseSimulator
 from sim.params import LiftParams
 
@@ -171,8 +171,7 @@ def synthesize(
             angles += (v["roll_rad"], v["pitch_rad"], math.radians(0.5))
     accel = rotate_sensor(accel, *angles)
     fs_sim = 1.0 / GENERATOR_TIME_STEP_S
-    sos = signal.butter(ANTI_ALIAS_ORDER, ANTI_ALIAS_HZ, fs=fs_sim, output="sos")
-    accel = signal.sosfilt(sos, accel - accel[0], axis=0) + accel[0]
+    accel = sensor_filter(accel, fs_sim, ANTI_ALIAS_HZ, ANTI_ALIAS_ORDER)
     trigger_s = float(rng.uniform(0.0, 0.01))
     n = int(duration_s * SAMPLE_RATE_HZ)
     t_nominal = np.arange(n) / SAMPLE_RATE_HZ
