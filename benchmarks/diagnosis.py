@@ -44,8 +44,8 @@ def truth_inside(report: dict[str, Any], truth: dict[str, Any]) -> bool | None:
         return False
     values = dict(true["parameters"])
     if true["effect"] == "sensor_misalignment":  # the nuisance tilt adds to the effect's
-        roll, pitch, _yaw = truth["sensor"]["roll_pitch_yaw_rad"]
-        values = {"roll_rad": roll, "pitch_rad": pitch}
+        roll, pitch, yaw = truth["sensor"]["roll_pitch_yaw_rad"]
+        values = {"roll_rad": roll, "pitch_rad": pitch, "yaw_rad": yaw}
     intervals = match[0]["intervals"]
     checks = [lo <= values[k] <= hi for k, (lo, hi) in intervals.items() if k in values]
     return bool(checks) and all(checks)

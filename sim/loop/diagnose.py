@@ -18,6 +18,8 @@
    (a) the information criterion (BIC on the effective sample size) improves by more than
    ACCEPT_DELTA_IC, (b) the held-out error falls with a 95 % interval above zero, and (c) a size
    parameter's 95 % interval excludes its null value and every estimate is plausible.
+   If none passes, the best one that failed the held-out check alone is refitted together
+   with the recalibration and judged again (refit_with_recalibration).
 5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
 6. Final fit: recalibration and the selected effects together (twice, the step correction
    moved between); then each selected effect is refitted with the recalibration under its law's
@@ -106,6 +108,7 @@ class Candidate:
     heldout: dict[str, Any] = field(default_factory=dict)
     checks: dict[str, bool] = field(default_factory=dict)
     fitted: bool = False
+    refitted_with_recalibration: bool = False  # refit_with_recalibration judged it again
     factors: tuple[float, ...] = ()  # the recalibration factors its fit sits on
     shift_s: float = 0.0  # the trigger offset its fit is aligned at
     signature_to_numerical: float = math.nan  # held-out signature over the time-step error
@@ -113,6 +116,7 @@ class Candidate:
     # under each of the law's stated alternative forms (form_uncertainty)
     intervals_statistical: dict[str, list[float]] = field(default_factory=dict)
     form_estimates: dict[str, dict[str, float]] = field(default_factory=dict)
+    form_intervals: dict[str, dict[str, list[float]]] = field(default_factory=dict)
     form_ssr_fit: dict[str, float] = field(default_factory=dict)  # each form's fitted-block SSE
     adopted_form: str = ""  # a form the data preferred decisively over the stated law
     base_effects: Effects = ()  # the already-selected effects its fit sits on
@@ -129,6 +133,7 @@ class Candidate:
             "heldout": self.heldout,
             "recalibration_factors": list(self.factors),
             "signature_to_numerical_error": self.signature_to_numerical,
+            "refitted_with_recalibration": self.refitted_with_recalibration,
         }
 
 
@@ -585,12 +590,35 @@ def fit_candidate(
         if float(alt.residual @ alt.residual) < float(fit.residual @ fit.residual):
             fit, recal, effects = alt, NOMINAL, alt_effects
     values = tuple(float(v) for v in fit.values)
+    intervals = [(float(a), float(b)) for a, b in fit.intervals]
+    after = _judge(
+        problem, candidate, recal, effects, values, intervals, fit.residual, base_pred, numerical
+    )
+    problem.shift_s = baseline_shift
+    return candidate, after
+
+
+def _judge(
+    problem: ResponseProblem,
+    candidate: Candidate,
+    recal: tuple[float, ...],
+    effects: Effects,
+    values: tuple[float, ...],
+    intervals: list[tuple[float, float]],
+    residual: np.ndarray,
+    base_pred: np.ndarray,
+    numerical: np.ndarray,
+) -> np.ndarray:
+    """The acceptance checks of a candidate fitted at `values` on `recal` and `effects`; fills in
+    the candidate and returns the model with it on the measured grid. Leaves the problem
+    aligned for that model (the caller restores its own offset)."""
+    effect = LIBRARY[candidate.effect]
+    plist = effect.parameters_for("accelerometer")
     problem.align(recal, (*effects, (effect.name, values)))
     candidate.shift_s = problem.shift_s
     after = problem.predict(recal, (*effects, (effect.name, values))).accel
-    problem.shift_s = baseline_shift
     r0 = problem.residual(base_pred, problem.fit_mask)
-    r1 = fit.residual
+    r1 = residual
     ratio = min(problem.n_eff_ratio(r0), problem.n_eff_ratio(r1))
     k0 = (
         len(RECALIBRATION)
@@ -602,15 +630,13 @@ def fit_candidate(
     m = problem.held_mask
     signature = float(np.linalg.norm(((after - base_pred) * problem.weights)[m]))
     candidate.signature_to_numerical = signature / max(float(np.linalg.norm(numerical[m])), 1e-12)
-    size_ok = _excludes_null(
-        plist, {p.name: iv for p, iv in zip(plist, fit.intervals, strict=True)}
-    )
+    size_ok = _excludes_null(plist, {p.name: iv for p, iv in zip(plist, intervals, strict=True)})
     plausible = all(
         p.plausible[0] <= v <= p.plausible[1] for p, v in zip(plist, values, strict=True)
     )
     candidate.parameters = {p.name: v for p, v in zip(plist, values, strict=True)}
     candidate.intervals = {
-        p.name: [float(a), float(b)] for p, (a, b) in zip(plist, fit.intervals, strict=True)
+        p.name: [float(a), float(b)] for p, (a, b) in zip(plist, intervals, strict=True)
     }
     candidate.delta_ic = float(delta_ic)
     # the score from the full-model fit (the screening's first-order estimate is replaced): the
@@ -632,7 +658,47 @@ def fit_candidate(
     candidate.fitted = True
     candidate.factors = tuple(recal)
     candidate.base_effects = effects
-    return candidate, after
+    return after
+
+
+HELDOUT_CHECK = "heldout_improvement_ci_excludes_zero"
+
+
+def refit_with_recalibration(
+    problem: ResponseProblem, candidate: Candidate, base_pred: np.ndarray
+) -> np.ndarray:
+    """A candidate that passed every check but the held-out one, refitted together with the
+    recalibration (and the effects already in the model), then judged again.
+
+    Its fit held the recalibration at the values fitted without it, or at the nominal ones, and
+    either can carry the effect's imprint: recalibration had traded the effect for parameter
+    errors (structural mode seed 2, session 8: stiffness ratio 0.924 and tyre damping 1.096 for
+    true 0.986 and 1.019), and on the nominal model the parameters' own few per cent of error
+    remain. It then explains the fitted blocks (BIC -409) but not the held-out ones (95 %
+    interval of the improvement 0.002-0.72); fitted jointly, the factors go to 0.988 / 0.995 /
+    1.008 and the interval to 0.60-0.87. Returns the model with the refitted candidate."""
+    effect = LIBRARY[candidate.effect]
+    start_effects = (*candidate.base_effects, (effect.name, tuple(candidate.parameters.values())))
+    baseline_shift = problem.shift_s
+    numerical = problem.numerical_error(candidate.factors)
+    problem.correct_time_step(candidate.factors, start_effects)
+    fit = joint_fit(problem, candidate.factors, start_effects)
+    r = problem.aligned_residual(fit.factors, fit.effects)
+    mine = fit.intervals[-1]
+    plist = effect.parameters_for("accelerometer")
+    after = _judge(
+        problem,
+        candidate,
+        fit.factors,
+        fit.effects[:-1],
+        fit.effects[-1][1],
+        [(mine[p.name][0], mine[p.name][1]) for p in plist],
+        r,
+        base_pred,
+        numerical,
+    )
+    problem.shift_s = baseline_shift
+    return after
 
 
 @dataclass
@@ -714,8 +780,9 @@ def form_uncertainty(
     and the other effects (joint_fit), since a different law trades differently against the
     stiffnesses (session 8: with the recalibration held, the tyre's Iwan form fitted below the
     tanh law; at the true parameters it leaves an SSE of 1193 against the tanh law's 5365); the
-    reported interval is the hull of the statistical interval and the same interval moved to
-    each form's estimate.
+    reported interval is the union of each law's own 95 % interval, the stated law's and every
+    form's (until session 9: the stated law's interval moved to each form's estimate, which
+    carried the worst-fitting law's width to the others).
 
     A form whose fit improves the information criterion over the stated law's by more than the
     acceptance margin (same parameter count, so by the SSE alone) is adopted: its estimate is
@@ -731,6 +798,7 @@ def form_uncertainty(
         cand.form_ssr_fit["stated"] = best_ssr
         cand.form_estimates["stated"] = dict(cand.parameters)
         cand.intervals_statistical = {k: list(v) for k, v in cand.intervals.items()}
+        cand.form_intervals["stated"] = {k: list(v) for k, v in cand.intervals.items()}
         if not effect.forms:
             continue
         plist = effect.parameters_for("accelerometer")
@@ -750,11 +818,11 @@ def form_uncertainty(
             estimate = {p.name: float(fit.parameters[i][p.name]) for p in plist}
             cand.form_estimates[form] = estimate
             cand.form_ssr_fit[form] = fit.ssr_fit
-            for p in plist:
-                lo, hi = cand.intervals_statistical[p.name]
-                centre = cand.parameters[p.name]
-                widened[p.name][0] = min(widened[p.name][0], estimate[p.name] - (centre - lo))
-                widened[p.name][1] = max(widened[p.name][1], estimate[p.name] + (hi - centre))
+            own_interval = fit.intervals[i]
+            cand.form_intervals[form] = {k: list(v) for k, v in own_interval.items()}
+            for p in plist:  # the union of each law's own 95 % interval
+                widened[p.name][0] = min(widened[p.name][0], own_interval[p.name][0])
+                widened[p.name][1] = max(widened[p.name][1], own_interval[p.name][1])
             delta_ic = len(r) * ratio * math.log(max(fit.ssr_fit, 1e-300) / best_ssr)
             if delta_ic < ACCEPT_DELTA_IC:
                 factors, effects, best_ssr = fit.factors, fit.effects, fit.ssr_fit
@@ -892,6 +960,23 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         all_candidates += screened
         accepted = [(c, a) for c, a in fitted if all(c.checks.values())]
         if not accepted:
+            # the best candidate that failed the held-out check alone is refitted together with
+            # the recalibration, once per round (refit_with_recalibration)
+            near = [
+                c
+                for c, _a in fitted
+                if not c.checks[HELDOUT_CHECK]
+                and all(v for k, v in c.checks.items() if k != HELDOUT_CHECK)
+            ]
+            if near:
+                cand = max(near, key=lambda c: c.score)
+                after = refit_with_recalibration(problem, cand, current)
+                cand.refitted_with_recalibration = True
+                if all(cand.checks.values()):
+                    accepted = [(cand, after)]
+                else:  # back to the round's step correction
+                    problem.correct_time_step(factors, effects)
+        if not accepted:
             break
         # among the accepted, the one that predicts the held-out blocks best (the information
         # criterion is dominated by the model's own discrepancy here and ranks less reliably)
@@ -1027,6 +1112,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                         "ssr_fit": c.form_ssr_fit,
                         "adopted_form": c.adopted_form or None,
                         "intervals_statistical": c.intervals_statistical,
+                        "form_intervals": c.form_intervals,
                         "intervals": c.intervals,
                         "interval_excludes_null": _excludes_null(
                             LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals

@@ -188,15 +188,20 @@ class TyreHysteresisEffect(CandidateEffect):
         "their stiffnesses adding up to the tyre's own tangent stiffness at the static load "
         "(2.1e6 N/m: 1.5 x 3.5 kN / 2.5 mm) and their slip spread up to 2 F / k: small bounces "
         "load it elastically and its loops bend over gradually, as a rubber's do",
+        "exponential": "the same Iwan model with its slip travels spread exponentially (mean "
+        "F / k): the virgin curve F (1 - exp(-k x / F)) of a filled rubber, reaching F more "
+        "slowly than the even spread; the slider-strength distribution of a tyre is not known, "
+        "and these two bracket its bend-over",
     }
 
     def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
-        if form == "gradual":
+        if form in ("gradual", "exponential"):
             return [
                 elements.TyreHysteresis(
                     force_N=values["force_N"],
                     elastic_N_per_m=TYRE_TANGENT_STIFFNESS_N_PER_M,
                     iwan_sliders=16,
+                    iwan_spread="exponential" if form == "exponential" else "uniform",
                 )
             ]
         return [elements.TyreHysteresis(force_N=values["force_N"])]
@@ -231,6 +236,13 @@ class StructuralModeEffect(CandidateEffect):
         Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False),
     )
 
+    forms = {
+        "light": "damping ratio 1 % instead of 2 % (a welded steel arm ringing at small "
+        "amplitude: 0.5-2 % is typical of welded steel)",
+        "heavy": "damping ratio 4 % (pinned and bolted joints add friction damping: 2-5 % is "
+        "typical of bolted steel frames)",
+    }
+
     def signature_present(self, metrics: dict[str, Any]) -> bool:
         """An extra mode is a spectral peak the model lacks: without one it is not screened."""
         low, high = self.parameters[1].low, self.parameters[1].high
@@ -238,10 +250,12 @@ class StructuralModeEffect(CandidateEffect):
         return any(low <= p["frequency_hz"] <= high for p in peaks)
 
     def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
+        zeta = {"light": 0.01, "heavy": 0.04}.get(form, 0.02)
         return [
             elements.StructuralMode(
                 modal_mass_kg=values["modal_mass_kg"],
                 frequency_hz=values["frequency_hz"],
+                damping_ratio=zeta,
             )
         ]
 
@@ -250,20 +264,25 @@ class SensorMisalignment(CandidateEffect):
     name = "sensor_misalignment"
     kind = "sensor"
     changes = (
-        "the accelerometer is tilted on its mount by roll and pitch angles (its bias is fitted "
-        "with every model, as a nuisance)"
+        "the accelerometer is turned on its mount by roll, pitch and yaw angles (its bias is "
+        "fitted with every model, as a nuisance)"
     )
     signature = (
-        "the vertical bounce appears in the longitudinal and lateral channels "
-        "(cross-axis coupling in phase with the vertical channel)"
+        "the vertical bounce appears in the longitudinal and lateral channels, and the "
+        "longitudinal response in the lateral one (cross-axis coupling in phase)"
     )
+    # yaw since session 9: a mount turns about all three axes, and without it the fore-aft
+    # response that a yawed sensor shows in its lateral channel went into the roll (seed 1 of
+    # session 8: roll 12.7 mrad, 95 % 10.5-14.9, for a true 16.1 with 8.7 mrad of yaw); a
+    # rotation of the output, so it costs no simulation. Probe 0: the screen scales the pitch
     parameters = (
         Parameter("pitch_rad", -0.06, 0.06, 0.02, (-0.05, 0.05)),
         Parameter("roll_rad", -0.06, 0.06, 0.02, (-0.05, 0.05)),
+        Parameter("yaw_rad", -0.06, 0.06, 0.0, (-0.05, 0.05)),
     )
 
     def sensor(self, accel, values):  # type: ignore[no-untyped-def]
-        return rotate_sensor(accel, values["roll_rad"], values["pitch_rad"], 0.0)
+        return rotate_sensor(accel, values["roll_rad"], values["pitch_rad"], values["yaw_rad"])
 
 
 class MassOffset(CandidateEffect):

@@ -201,6 +201,7 @@ class TyreHysteresis(Element):
     dahl_N_per_m: float = 0.0
     elastic_N_per_m: float = 0.0
     iwan_sliders: int = 1
+    iwan_spread: str = "uniform"  # or "exponential" (the slip travels' distribution)
     state_N: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     sliders_N: list[list[float]] = field(default_factory=list)  # Iwan: per wheel, per slider
     caps_N: list[float] = field(default_factory=list)  # Iwan: each slider's strength
@@ -223,9 +224,15 @@ class TyreHysteresis(Element):
                 fz = -f
             elif self.elastic_N_per_m > 0.0:  # Jenkins / Iwan: elastic trial, slider caps
                 n = self.iwan_sliders
-                if not self.caps_N:  # once: slip travels (j + 1/2) / n of 2 F_h / k, each
-                    # slider's strength (k / n) x its travel; they add up to F_h (n = 1: F_h)
-                    self.caps_N = [2.0 * self.force_N * (j + 0.5) / (n * n) for j in range(n)]
+                if not self.caps_N:  # once: each slider's strength is (k / n) x its slip
+                    # travel; uniform: travels (j + 1/2) / n of 2 F_h / k, strengths adding up
+                    # to F_h (n = 1: F_h); exponential: travels at the (j + 1/2) / n quantiles
+                    # of an exponential of mean F_h / k, scaled so they add up to F_h too
+                    if self.iwan_spread == "exponential":
+                        raw = [-math.log(1.0 - (j + 0.5) / n) for j in range(n)]
+                        self.caps_N = [self.force_N * w / sum(raw) for w in raw]
+                    else:
+                        self.caps_N = [2.0 * self.force_N * (j + 0.5) / (n * n) for j in range(n)]
                     self.sliders_N = [[0.0] * n for _ in self.state_N]
                 trial = self.elastic_N_per_m / n * vz * model.dt
                 total = 0.0

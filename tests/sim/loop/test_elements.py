@@ -101,6 +101,25 @@ def test_the_gradual_tyre_form_is_an_iwan_model_with_a_parabolic_backbone():
     assert np.abs(loop).max() == pytest.approx(fh, rel=1e-9)  # and never above F_h
 
 
+def test_the_exponential_tyre_form_bends_over_as_one_minus_exp_and_slower_than_the_even_one():
+    k, fh = 2.1e6, 150.0
+    # monotonic loading follows F_h (1 - exp(-k x / F_h)) (16 sliders at the exponential's
+    # quantiles: a few per cent off the continuous curve); the even spread reaches F_h sooner
+    for u in (0.5, 1.0, 2.0):
+        expo = elements.TyreHysteresis(
+            force_N=fh, elastic_N_per_m=k, iwan_sliders=16, iwan_spread="exponential"
+        )
+        loop = _wheel_hysteresis_loop(expo, u * fh / k)
+        peak = -loop[: len(loop) // 8].min()
+        assert peak == pytest.approx(fh * (1.0 - math.exp(-u)), rel=0.04), u
+        even = elements.TyreHysteresis(force_N=fh, elastic_N_per_m=k, iwan_sliders=16)
+        assert peak < -_wheel_hysteresis_loop(even, u * fh / k)[: len(loop) // 8].min()
+    far = elements.TyreHysteresis(
+        force_N=fh, elastic_N_per_m=k, iwan_sliders=16, iwan_spread="exponential"
+    )
+    assert np.abs(_wheel_hysteresis_loop(far, 20 * fh / k)).max() == pytest.approx(fh, rel=1e-9)
+
+
 def test_an_effect_form_is_named_name_slash_form_and_an_unknown_one_is_refused():
     effect, form = resolve("coulomb_friction/stiction")
     assert (effect.name, form) == ("coulomb_friction", "stiction")
