@@ -55,7 +55,9 @@ function render(out) {
     const f = forms[s.effect];
     const alt = f && Object.keys(f.estimates || {}).length
       ? ` (statistical ${range(f.intervals_statistical)}; other forms of the law: ${Object.entries(f.estimates)
-          .map(([form, est]) => `${form} ${params(est)}`).join(", ")}${f.adopted_form
+          .filter(([form]) => form !== (f.adopted_form || "stated"))
+          .map(([form, est]) => `${form} ${params(est)}${(f.form_intervals || {})[form] ? `, own 95% ${range(f.form_intervals[form])}` : ""}`)
+          .join("; ")}${f.adopted_form
           ? `; reported: the ${f.adopted_form} form, which fits the data decisively better` : ""})`
       : "";
     li.textContent = `${s.effect}: ${params(s.parameters)}; 95% with the law's form uncertainty: ${range(s.intervals)}${alt}`;

@@ -78,8 +78,8 @@ def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict])
 
 def test_the_interval_carries_the_form_uncertainty(clearance_case: tuple[dict, dict]):
     """The gap is refitted with sharper and more gradual edges, each with the recalibration
-    (docs/loop.md, step 6b); the reported interval covers the statistical one moved to each
-    form's estimate, and a form that fits decisively better is the one reported."""
+    (docs/loop.md, step 6b); the reported interval is the union of each law's own interval,
+    and a form that fits decisively better is the one reported."""
     report, truth = clearance_case
     (forms,) = report["after"]["metrics"]["form_uncertainty"]
     assert forms["effect"] == "clearance"
@@ -88,10 +88,16 @@ def test_the_interval_carries_the_form_uncertainty(clearance_case: tuple[dict, d
     slo, shi = forms["intervals_statistical"]["gap_rad"]
     assert lo <= slo < shi <= hi
     stated = forms["estimates"]["stated"]["gap_rad"]
+    own = forms["form_intervals"]
+    assert set(own) == {"stated", "sharp", "gradual"}
+    assert own["stated"]["gap_rad"] == [slo, shi]
     for form in ("sharp", "gradual"):
         estimate = forms["estimates"][form]["gap_rad"]
         assert estimate != stated  # each form was fitted, and moved the estimate
-        assert lo <= estimate - (stated - slo) and estimate + (shi - stated) <= hi
+        flo, fhi = own[form]["gap_rad"]
+        assert flo < estimate < fhi  # its own interval, about its own estimate
+    assert lo == min(iv["gap_rad"][0] for iv in own.values())
+    assert hi == max(iv["gap_rad"][1] for iv in own.values())
     reported = report["selected"][0]["parameters"]["gap_rad"]
     adopted = forms["adopted_form"]
     if adopted is None:
