@@ -683,7 +683,6 @@ def refit_with_recalibration(
     numerical = problem.numerical_error(candidate.factors)
     problem.correct_time_step(candidate.factors, start_effects)
     fit = joint_fit(problem, candidate.factors, start_effects)
-    r = problem.aligned_residual(fit.factors, fit.effects)
     mine = fit.intervals[-1]
     plist = effect.parameters_for("accelerometer")
     after = _judge(
@@ -693,10 +692,11 @@ def refit_with_recalibration(
         fit.effects[:-1],
         fit.effects[-1][1],
         [(mine[p.name][0], mine[p.name][1]) for p in plist],
-        r,
+        problem.residual(fit.pred, problem.fit_mask),  # joint_fit's prediction is aligned
         base_pred,
         numerical,
     )
+    candidate.refitted_with_recalibration = True
     problem.shift_s = baseline_shift
     return after
 
@@ -965,13 +965,11 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             near = [
                 c
                 for c, _a in fitted
-                if not c.checks[HELDOUT_CHECK]
-                and all(v for k, v in c.checks.items() if k != HELDOUT_CHECK)
+                if [k for k, ok in c.checks.items() if not ok] == [HELDOUT_CHECK]
             ]
             if near:
                 cand = max(near, key=lambda c: c.score)
                 after = refit_with_recalibration(problem, cand, current)
-                cand.refitted_with_recalibration = True
                 if all(cand.checks.values()):
                     accepted = [(cand, after)]
                 else:  # back to the round's step correction

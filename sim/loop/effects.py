@@ -242,6 +242,7 @@ class StructuralModeEffect(CandidateEffect):
         "heavy": "damping ratio 4 % (pinned and bolted joints add friction damping: 2-5 % is "
         "typical of bolted steel frames)",
     }
+    _damping_ratio = {"": 0.02, "light": 0.01, "heavy": 0.04}
 
     def signature_present(self, metrics: dict[str, Any]) -> bool:
         """An extra mode is a spectral peak the model lacks: without one it is not screened."""
@@ -250,12 +251,11 @@ class StructuralModeEffect(CandidateEffect):
         return any(low <= p["frequency_hz"] <= high for p in peaks)
 
     def elements(self, values, context, form=""):  # type: ignore[no-untyped-def]
-        zeta = {"light": 0.01, "heavy": 0.04}.get(form, 0.02)
         return [
             elements.StructuralMode(
                 modal_mass_kg=values["modal_mass_kg"],
                 frequency_hz=values["frequency_hz"],
-                damping_ratio=zeta,
+                damping_ratio=self._damping_ratio[form],
             )
         ]
 

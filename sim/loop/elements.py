@@ -230,7 +230,8 @@ class TyreHysteresis(Element):
                     # of an exponential of mean F_h / k, scaled so they add up to F_h too
                     if self.iwan_spread == "exponential":
                         raw = [-math.log(1.0 - (j + 0.5) / n) for j in range(n)]
-                        self.caps_N = [self.force_N * w / sum(raw) for w in raw]
+                        total_raw = sum(raw)
+                        self.caps_N = [self.force_N * w / total_raw for w in raw]
                     else:
                         self.caps_N = [2.0 * self.force_N * (j + 0.5) / (n * n) for j in range(n)]
                     self.sliders_N = [[0.0] * n for _ in self.state_N]
