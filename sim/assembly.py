@@ -65,17 +65,19 @@ def settled_lift(
     road: terrain_mod.Plane | terrain_mod.Profile | None = None,
     tolerance_m: float = 1e-4,
     max_adjustments: int = 4,
+    ke_tol_j: float = 1e-4,
 ) -> LiftModel:
-    """A lift at static equilibrium with the platform floor at `platform_height_m`."""
+    """A lift at static equilibrium with the platform floor at `platform_height_m`; each settle
+    ends once the kinetic energy is below `ke_tol_j`."""
     model = LiftModel(params, platform_height_m, time_step_s, road)
     gain = height_per_piston(model)
-    settle(model, 2.0)
+    settle(model, 2.0, ke_tol_j=ke_tol_j)
     for _ in range(max_adjustments):
         error = platform_height_m - model.platform_height()
         if abs(error) < tolerance_m:
             break
         model.piston += error / gain
-        settle(model, 1.0)
+        settle(model, 1.0, ke_tol_j=ke_tol_j)
     _zero_velocities(model)
     model.t = 0.0
     model.height_error_m = platform_height_m - model.platform_height()

@@ -77,6 +77,7 @@ def build_test(
     speed: float,
     time_step_s: float,
     ppd_clearance_m: float = PPD_HEIGHT_M,
+    settle_ke_tol_j: float = 1e-4,
 ) -> LiftModel:
     g = params.geometry
     front_x = g["wheel_centre_x_m"] + g["wheelbase_m"] / 2
@@ -86,7 +87,7 @@ def build_test(
         road = terrain.pothole(
             front_x + APPROACH_GAP_M, POTHOLE_SIZE_M, POTHOLE_DEPTH_M, -g["track_m"] / 2
         )
-    model = settled_lift(params, 5.8, time_step_s, road)
+    model = settled_lift(params, 5.8, time_step_s, road, ke_tol_j=settle_ke_tol_j)
     if test == "pothole":
         model.ppd_points_local = ppd_points(params, ppd_clearance_m)
     set_travel_speed(model, speed, release_on_front_drop=test == "pothole")

@@ -273,6 +273,7 @@ class ResponseProblem:
                 self.cache.speed,
                 self.cache.dt / 2,
                 self.cache.duration,
+                self.cache.settle_ke_tol_j,
             )
             try:
                 out = self._run(fine, dynamic)
@@ -1120,6 +1121,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                 ],
                 "simulations": problem.simulations,
                 "settles": problem.cache.settles,
+                "settle_ke_tol_j": problem.cache.settle_ke_tol_j,
                 "time_step_correction": {
                     "fine_time_step_s": problem.cache.dt / 2,
                     "extrapolation": STEP_EXTRAPOLATION,

@@ -27,6 +27,16 @@ from sim.params import LiftParams
 from sim.validation import build_test
 
 ACCEL_COLUMNS = ("accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2")
+# The fitted model's settle runs until the kinetic energy is below this, not sim.assembly's 1e-4 J.
+# At 1e-4 J the settled state, and with it the response, depends on the parameters in jumps (the
+# settle stops at another 0.1 s check, the platform height takes another adjustment): trapped air
+# seed 5, session 10, the model's time-step error at two points 1 % apart in the wheel stiffness
+# differed by 0.021 m/s^2 rms (0.0012 between points 3 % apart elsewhere), its platform heights
+# by 0.06 mm, and the final fit, its step correction moved to the first of them, ended at a
+# fitted-block SSE of 2457 where 894 was reachable. At 1e-6 J the same points differ by 0.0018
+# (1e-7 J alike), and the platform height is within 0.001 mm; a settle costs 0.2 s more at the
+# 1 ms step and 0.4 s more at the half step (0.5 and 1.0 s before).
+FIT_SETTLE_KE_TOL_J = 1e-6
 
 
 @dataclass
@@ -58,12 +68,15 @@ class ResponseSimulator:
         speed_m_per_s: float = 0.29,
         time_step_s: float = 1e-3,
         duration_s: float = 6.0,
+        settle_ke_tol_j: float = 1e-4,
     ):
         if test not in RESPONSE_TESTS:
             raise InputError("test", test, "curb or pothole")
         self.test, self.params, self.duration_s = test, params, duration_s
         self.time_step_s = time_step_s
-        self.model = build_test(test, params, speed_m_per_s, time_step_s)
+        self.model = build_test(
+            test, params, speed_m_per_s, time_step_s, settle_ke_tol_j=settle_ke_tol_j
+        )
         self._state = self.model.p.saveState()
         self._piston = self.model.piston
         self._stick = list(getattr(self.model, "stick_anchor", []))  # Python-side contact state
@@ -137,8 +150,16 @@ class ResponseSimulator:
 class SimulatorCache:
     """Settled simulators by parameter hash (a recalibration revisits a handful of sets)."""
 
-    def __init__(self, test: str, speed_m_per_s: float, time_step_s: float, duration_s: float):
+    def __init__(
+        self,
+        test: str,
+        speed_m_per_s: float,
+        time_step_s: float,
+        duration_s: float,
+        settle_ke_tol_j: float = FIT_SETTLE_KE_TOL_J,
+    ):
         self.test, self.speed, self.dt, self.duration = test, speed_m_per_s, time_step_s, duration_s
+        self.settle_ke_tol_j = settle_ke_tol_j
         self._sims: dict[str, ResponseSimulator] = {}
         self.settles = 0
 
@@ -148,7 +169,9 @@ class SimulatorCache:
             if len(self._sims) >= 6:  # keep memory bounded: drop the oldest
                 oldest = next(iter(self._sims))
                 self._sims.pop(oldest).close()
-            sim = ResponseSimulator(self.test, params, self.speed, self.dt, self.duration)
+            sim = ResponseSimulator(
+                self.test, params, self.speed, self.dt, self.duration, self.settle_ke_tol_j
+            )
             self._sims[params.hash] = sim
             self.settles += 1
         return sim

@@ -155,6 +155,8 @@ def synthesize(
     for entry in truth_effects:
         if entry["effect"] == "mass_offset":
             params = _offset_mass(params, entry["parameters"]["platform_mass_offset_kg"])
+    # the generator keeps sim.assembly's settle (1e-4 J): a measured lift is not perfectly at
+    # rest either, and the datasets of earlier sessions' benchmarks stay the same
     sim = ResponseSimulator(test, params, 0.29, GENERATOR_TIME_STEP_S, duration_s + 0.1)
     model_elements: list[elements.Element] = []
     for entry in truth_effects:

@@ -5,6 +5,7 @@ at a quarter of the diagnosis's step and filters through the declared anti-alias
 from __future__ import annotations
 
 import json
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +13,9 @@ import pytest
 
 from sim.loop import diagnose
 from sim.loop.dataset import load_dataset
-from sim.loop.simulate import ResponseSimulator
+from sim.loop.simulate import ResponseSimulator, SimulatorCache
 from sim.loop.synth import synthesize
+from sim.params import LiftParams
 
 pytestmark = pytest.mark.slow
 
@@ -92,3 +94,35 @@ def test_the_step_error_is_first_order_as_the_correction_assumes(clean):
     print("rms step errors", e1, e2, disagreement)
     assert 2.2 < e1 / e2 < 4.0
     assert disagreement < 0.4 * e1
+
+
+def test_the_fitted_model_responds_smoothly_to_its_parameters():
+    """The fits difference the response over parameter steps of a fraction of a per cent, so it
+    must not jump. With sim.assembly's settle (to 1e-4 J) the settled state changed in steps:
+    along this line of wheel stiffness the half-step model's platform height went from -0.018
+    to +0.044 mm between 1.010 and 1.0125, and that step moved the response 7 times as much as
+    the steps either side (trapped air seed 5, session 10: the time-step correction computed on
+    the wrong side of such a jump sent the final fit to an SSE of 2457 for 894). The fitted
+    model settles to 1e-6 J (sim.loop.simulate.FIT_SETTLE_KE_TOL_J)."""
+    base = LiftParams.default()
+    data = base.to_dict()
+
+    def scaled(factors: tuple[float, ...]) -> LiftParams:  # as ResponseProblem.params_for
+        overrides = {}
+        for (_name, path, _lo, _hi), factor in zip(diagnose.RECALIBRATION, factors, strict=True):
+            node = data
+            for key in path.split("."):
+                node = node[key]
+            overrides[path] = float(node) * factor
+        return base.with_overrides(overrides)
+
+    cache = SimulatorCache("curb", 0.29, 5e-4, 1.5)  # the fit's settle, at the half step
+    heights, responses = [], []
+    for w in (1.005, 1.0075, 1.01, 1.0125, 1.015):
+        sim = cache.get(scaled((1.0189, w, 0.9866)))
+        responses.append(sim.run().accel_m_per_s2)
+        heights.append(sim.model.height_error_m)
+    cache.close()
+    steps = [float(np.sqrt(np.mean((b - a) ** 2))) for a, b in pairwise(responses)]
+    assert max(abs(h) for h in heights) < 5e-6  # settled to the height, not 0.02-0.04 mm off
+    assert max(steps) < 1.5 * min(steps), steps  # no jump: the steps are alike
