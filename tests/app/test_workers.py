@@ -20,6 +20,11 @@ from workers.loop import WorkerConfig
 from workers.pool import start_workers, stop_workers
 
 FAST = WorkerConfig(heartbeat_interval_s=0.2, stale_after_s=1.5, poll_interval_s=0.05)
+# the race test's workers are never declared lost: with FAST's 1.5 s lease, a heartbeat held up on
+# a loaded machine (the suite's other pytest worker simulating on the second core, four workers
+# writing to one SQLite file) let a live worker's job be requeued and run again, which is the
+# lease doing its job (tested below with SIGKILL), not the claim race this test is after
+DRAIN = WorkerConfig(heartbeat_interval_s=0.2, stale_after_s=30.0, poll_interval_s=0.05)
 
 
 def submit(store: Store, ratios, options) -> int:
@@ -57,7 +62,7 @@ def test_four_workers_drain_queue_without_running_a_job_twice(store: Store, tmp_
     log = tmp_path / "runs.log"
     ratios = [round(0.05 + 0.01 * i, 4) for i in range(n_jobs)]
     sweep_id = submit(store, ratios, {"log": str(log)})
-    processes = start_workers(store.url, 4, FAST, runner=run_fake_job)
+    processes = start_workers(store.url, 4, DRAIN, runner=run_fake_job)
     try:
         p = wait_for(store, sweep_id, timeout_s=90)
     finally:

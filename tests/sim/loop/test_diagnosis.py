@@ -1,40 +1,22 @@
-"""The loop end to end on synthetic curb data (issue 6, done-when 1-3 at reduced seed counts).
+"""The loop end to end on synthetic curb data (issue 6, done-when 1-3 at reduced seed counts):
+a clearance found, with its size and its form uncertainty, also when recalibration absorbed it.
 
 Each case synthesizes a dataset with `scissorlift synth` (finer step, higher-fidelity effect,
 perturbed parameters, sensor chain) and diagnoses it with `scissorlift diagnose --json`; only
-these tests read truth.json. benchmarks/diagnosis.py runs the full 10 seeds.
+these tests read truth.json. benchmarks/diagnosis.py runs the full 10 seeds. The controls are
+in test_diagnosis_controls.py (a file per share of the work, so pytest-xdist's workers split it).
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
-from cli.main import app
+from tests.sim.loop.synthetic import diagnose_synthetic
 
 pytestmark = pytest.mark.slow
-runner = CliRunner()
 TOP_KEYS = {"verdict", "baseline", "candidates", "selected", "after", "heldout"}
-
-
-def diagnose_synthetic(
-    tmp: Path, effect: str, seed: int, *extra: str, duration: str = "5"
-) -> tuple[dict, dict]:
-    out = tmp / f"{effect}_{seed}"
-    made = runner.invoke(
-        app, ["synth", "--test", "curb", "--effect", effect, "--seed", str(seed),
-              "--out", str(out), "--duration", duration, *extra],
-    )  # fmt: skip
-    assert made.exit_code == 0, made.output
-    dataset = Path(made.output.strip().splitlines()[-1])
-    assert "truth" not in dataset.read_text() and effect not in dataset.read_text()
-    result = runner.invoke(app, ["diagnose", str(dataset), "--json"])
-    assert result.exit_code == 0, result.output
-    report = json.loads(result.output[result.output.index("{") :])
-    return report, json.loads((out / "truth.json").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -118,48 +100,3 @@ def test_an_effect_absorbed_by_recalibration_is_still_fitted(tmp: Path):
     report, _truth = diagnose_synthetic(tmp, "clearance", 2, duration="6")
     assert [s["effect"] for s in report["selected"]] == ["clearance"]
     assert report["candidates"][0]["effect"] == "clearance"
-
-
-def test_no_effect_is_invented_in_clean_data(tmp: Path):
-    report, _truth = diagnose_synthetic(tmp, "none", 3)
-    assert report["selected"] == []
-    assert report["verdict"] == "no_missing_effect"
-
-
-def test_a_stiffness_error_is_not_blamed_on_missing_physics(tmp: Path):
-    report, truth = diagnose_synthetic(tmp, "none", 4, "--stiffness-error", "0.07")
-    assert truth["parameter_factors"]["stiffness_ratio"] > 1.06  # the error is in the data
-    assert report["selected"] == []
-    assert report["verdict"] != "effect_found"
-    recal = report["baseline"]["metrics"]["recalibration"]
-    assert set(recal["parameters"]) == {
-        "stiffness_ratio_factor",
-        "wheel_stiffness_factor",
-        "wheel_damping_factor",
-    }
-    # the error is recovered: until session 8 the 1 ms model's step error, and the sensor's
-    # filter modelled as zero-phase, outweighed the pitch channel's preference for the truth
-    true_factor = truth["parameter_factors"]["stiffness_ratio"]
-    assert recal["parameters"]["stiffness_ratio_factor"] == pytest.approx(true_factor, rel=0.01)
-
-
-def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):
-    report, _truth = diagnose_synthetic(tmp, "time_delay", 5)
-    assert report["selected"] == []
-    assert report["verdict"] == "unexplained_residual"
-
-
-def test_two_effects_at_once_are_both_found(tmp: Path):
-    """Clearance and Coulomb friction, seed 4 as benchmarks/diagnosis.py makes it (6 s). Until
-    session 7 the search stopped below a remaining error of 0.20 (0.178 here, Coulomb alone);
-    then, searched, the gap did not make the second round's shortlist on the factors that had
-    absorbed it (0.858 / 0.936). The second round now screens and fits on the nominal model
-    too, with Coulomb friction refitted there (docs/loop.md, section 6, step 7)."""
-    report, truth = diagnose_synthetic(tmp, "clearance,coulomb_friction", 4, duration="6")
-    assert sorted(s["effect"] for s in report["selected"]) == ["clearance", "coulomb_friction"]
-    assert report["after"]["metrics"]["unexplained_residual_remaining"] is False
-    true = {e["effect"]: e["parameters"] for e in truth["effects"]}
-    found = {s["effect"]: s["parameters"] for s in report["selected"]}
-    gap, torque = found["clearance"]["gap_rad"], found["coulomb_friction"]["torque_N_m"]
-    assert 0.7 < gap / true["clearance"]["gap_rad"] < 1.3
-    assert 0.8 < torque / true["coulomb_friction"]["torque_N_m"] < 1.4
