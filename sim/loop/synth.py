@@ -38,6 +38,13 @@ NOISE_M_PER_S2 = 0.02
 BIAS_M_PER_S2 = 0.03
 LSB_M_PER_S2 = 4 * 9.80665 / 4096  # 12 bits over +-2 g
 JITTER_S = 2e-4
+# The generator's lift is settled to rest before the test starts. Until session 10 it settled to
+# sim.assembly's 1e-4 J, and every record carried the residual of that settle, 0.0025 / 0.0071
+# m/s^2 rms in x / z at nominal parameters (0.80 / 0.62 m/s^2 of signal): a deterministic
+# transient no physical effect explains, which biased the vertical parameters (trapped air seeds
+# 1 and 4: softening 0.5878 and 0.4141, intervals +-0.15-0.27 %, for 0.5897 and 0.4162; settled
+# to rest, 0.5891 and 0.4152, both inside).
+GENERATOR_SETTLE_KE_TOL_J = 1e-7
 MISALIGNMENT_RAD = math.radians(0.1)
 PERTURBATION = 0.03
 OUTSIDE_LIBRARY = ("time_delay",)
@@ -155,9 +162,10 @@ def synthesize(
     for entry in truth_effects:
         if entry["effect"] == "mass_offset":
             params = _offset_mass(params, entry["parameters"]["platform_mass_offset_kg"])
-    # the generator keeps sim.assembly's settle (1e-4 J): a measured lift is not perfectly at
-    # rest either, and the datasets of earlier sessions' benchmarks stay the same
-    sim = ResponseSimulator(test, params, 0.29, GENERATOR_TIME_STEP_S, duration_s + 0.1)
+    # settled to rest (GENERATOR_SETTLE_KE_TOL_J), as a measured test starts from rest
+    sim = ResponseSimulator(
+        test, params, 0.29, GENERATOR_TIME_STEP_S, duration_s + 0.1, GENERATOR_SETTLE_KE_TOL_J
+    )
     model_elements: list[elements.Element] = []
     for entry in truth_effects:
         model_elements += _generator_elements(entry["effect"], entry["parameters"], sim)
