@@ -1,6 +1,7 @@
 """Suite-wide: the longest test files are collected first, so that pytest-xdist (`--dist
-loadfile`, one file per worker at a time) starts them at once rather than leaving one of them
-to run alone at the end."""
+loadfile --no-loadscope-reorder`, one file per worker at a time, in collection order) starts
+them at once. Its default order, the files with the most tests first, left these three files of
+one to four long tests to the end (session 10)."""
 
 from __future__ import annotations
 
