@@ -137,6 +137,18 @@ class Candidate:
         }
 
 
+def recalibrated(base: LiftParams, recal: tuple[float, ...]) -> LiftParams:
+    """`base` with each RECALIBRATION parameter multiplied by its factor in `recal`."""
+    data = base.to_dict()
+    overrides: dict[str, Any] = {}
+    for (_name, path, _lo, _hi), factor in zip(RECALIBRATION, recal, strict=True):
+        node: Any = data
+        for key in path.split("."):
+            node = node[key]
+        overrides[path] = float(node) * factor
+    return base.with_overrides(overrides)
+
+
 class ResponseProblem:
     """The measured record and everything needed to predict it with the full model."""
 
@@ -190,14 +202,7 @@ class ResponseProblem:
 
     # ------------------------------------------------------------------ predictions
     def params_for(self, recal: tuple[float, ...], effects: Effects) -> LiftParams:
-        data = self.base_params.to_dict()
-        overrides: dict[str, Any] = {}
-        for (_name, path, _lo, _hi), factor in zip(RECALIBRATION, recal, strict=True):
-            node: Any = data
-            for key in path.split("."):
-                node = node[key]
-            overrides[path] = float(node) * factor
-        params = self.base_params.with_overrides(overrides)
+        params = recalibrated(self.base_params, recal)
         for name, values in effects:
             effect, form = resolve(name)
             if effect.kind == "params":

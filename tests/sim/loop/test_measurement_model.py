@@ -105,21 +105,10 @@ def test_the_fitted_model_responds_smoothly_to_its_parameters():
     the wrong side of such a jump sent the final fit to an SSE of 2457 for 894). The fitted
     model settles to 1e-6 J (sim.loop.simulate.FIT_SETTLE_KE_TOL_J)."""
     base = LiftParams.default()
-    data = base.to_dict()
-
-    def scaled(factors: tuple[float, ...]) -> LiftParams:  # as ResponseProblem.params_for
-        overrides = {}
-        for (_name, path, _lo, _hi), factor in zip(diagnose.RECALIBRATION, factors, strict=True):
-            node = data
-            for key in path.split("."):
-                node = node[key]
-            overrides[path] = float(node) * factor
-        return base.with_overrides(overrides)
-
     cache = SimulatorCache("curb", 0.29, 5e-4, 1.5)  # the fit's settle, at the half step
     heights, responses = [], []
     for w in (1.005, 1.0075, 1.01, 1.0125, 1.015):
-        sim = cache.get(scaled((1.0189, w, 0.9866)))
+        sim = cache.get(diagnose.recalibrated(base, (1.0189, w, 0.9866)))
         responses.append(sim.run().accel_m_per_s2)
         heights.append(sim.model.height_error_m)
     cache.close()
