@@ -84,6 +84,7 @@ RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal v
 STEP_EXTRAPOLATION = 2.0
 NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
 JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
+EFFECT_STEP = 0.02  # an effect's own fit's step, unit coordinates
 STEP_PASSES = 2  # final fits, each after moving the step correction to the last fit's point
 NUISANCE = 3  # per-channel sensor bias
 STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
@@ -535,6 +536,12 @@ def _screen_one(
     )
 
 
+def unit_steps(plist: tuple[Any, ...], default: float) -> list[float]:
+    """Finite-difference steps in unit coordinates: `default`, or a parameter's own `fd_step`
+    where it is finer."""
+    return [min(default, p.fd_step / (p.high - p.low)) if p.fd_step else default for p in plist]
+
+
 def _fit_effect(
     problem: ResponseProblem,
     recal: tuple[float, ...],
@@ -556,7 +563,10 @@ def _fit_effect(
     for i, p in enumerate(plist):
         if p.size and abs(x0[i] - p.null) < 1e-3 * (p.high - p.low):
             x0[i] = p.probe
-    return fitting.bounded_fit(fun, x0, low, high, problem.n_eff_ratio, max_nfev=max_nfev)
+    steps = np.array(unit_steps(plist, EFFECT_STEP))
+    return fitting.bounded_fit(
+        fun, x0, low, high, problem.n_eff_ratio, step=steps, max_nfev=max_nfev
+    )
 
 
 def fit_candidate(
@@ -749,7 +759,9 @@ def joint_fit(
         np.array(low),
         np.array(high),
         problem.n_eff_ratio,
-        step=JOINT_STEP,
+        step=np.array(
+            [JOINT_STEP] * nrec + [v for pl in plists for v in unit_steps(pl, JOINT_STEP)]
+        ),
         max_nfev=max_nfev,
     )
     new_factors, new_effects = unpack(fit.values)

@@ -41,6 +41,9 @@ class Parameter:
     plausible: tuple[float, float]
     null: float = 0.0  # the value at which the effect vanishes
     size: bool = True  # a size parameter (its interval must exclude `null` to accept)
+    # the finite-difference step of the fits' Jacobian in this parameter's units, where the
+    # fits' default (a fixed share of the bounds) would step across the law's nonlinearity
+    fd_step: float | None = None
 
 
 @dataclass
@@ -233,7 +236,10 @@ class StructuralModeEffect(CandidateEffect):
     sharp_signature = True
     parameters = (
         Parameter("modal_mass_kg", 0.0, 150.0, 30.0, (1.0, 120.0)),
-        Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False),
+        # a 0.005 Hz step turns the mode's ringing (about 4 s at 1.5-2 % damping) by 0.13 rad
+        # over its decay; the fits' default steps, 2 % and 0.5 % of the bounds (0.21 and 0.05
+        # Hz), turned it by 5 and 1.3 rad: across the narrow minimum (session 11, seed 5)
+        Parameter("frequency_hz", 1.5, 12.0, 3.0, (1.5, 12.0), size=False, fd_step=0.005),
     )
 
     forms = {

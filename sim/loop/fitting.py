@@ -35,11 +35,13 @@ def bounded_fit(
     low: np.ndarray,
     high: np.ndarray,
     n_eff_ratio: Callable[[np.ndarray], float],
-    step: float = 0.02,
+    step: float | np.ndarray = 0.02,
     max_nfev: int = 6,
 ) -> FitResult:
-    """Minimise |fun(x)|^2 for low <= x <= high. `n_eff_ratio(residual)` gives n_eff / n."""
+    """Minimise |fun(x)|^2 for low <= x <= high. `n_eff_ratio(residual)` gives n_eff / n;
+    `step` is the finite-difference step in unit coordinates, one for all or one per parameter."""
     span = high - low
+    steps = np.broadcast_to(np.asarray(step, float), np.shape(low))
     memo: dict[tuple[float, ...], np.ndarray] = {}
 
     def f_unit(u: np.ndarray) -> np.ndarray:
@@ -52,7 +54,7 @@ def bounded_fit(
         r0 = f_unit(u)
         cols = []
         for i in range(len(u)):
-            h = step if u[i] + step <= 1.0 else -step
+            h = steps[i] if u[i] + steps[i] <= 1.0 else -steps[i]
             du = np.array(u, float)
             du[i] += h
             cols.append((f_unit(du) - r0) / h)

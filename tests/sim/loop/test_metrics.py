@@ -111,6 +111,35 @@ def test_bounded_fit_recovers_parameters_and_its_interval_covers_them():
     assert rng is not None
 
 
+def test_bounded_fit_takes_a_step_per_parameter_fine_enough_for_a_ringing_frequency():
+    """A lightly damped ringing's phase turns by 2 pi df t: the default 2 % of the bounds
+    (0.21 Hz here) steps across its narrow minimum and the fit leaves it (session 11: the
+    structural mode, seed 5); a per-parameter step of 0.005 Hz stays inside."""
+    t = np.linspace(0.0, 8.0, 800)
+    low, high = np.array([0.0, 1.5]), np.array([2.0, 12.0])
+
+    def ringing(x: np.ndarray) -> np.ndarray:
+        return x[0] * np.exp(-0.25 * t) * np.sin(2 * np.pi * x[1] * t)
+
+    data = ringing(np.array([1.0, 2.69])) + np.random.default_rng(1).normal(0, 0.02, len(t))
+    fits = {
+        label: fitting.bounded_fit(
+            lambda x: ringing(x) - data,
+            np.array([0.8, 2.76]),
+            low,
+            high,
+            lambda r: 1.0,
+            step=step,
+            max_nfev=6,
+        )  # fmt: skip
+        for label, step in (("coarse", 0.02), ("fine", np.array([0.02, 0.005 / 10.5])))
+    }
+    fine = fits["fine"]
+    assert fine.values == pytest.approx([1.0, 2.69], rel=0.02)
+    assert fine.intervals[1][0] <= 2.69 <= fine.intervals[1][1]
+    assert abs(fits["coarse"].values[1] - 2.69) > 0.02  # the default step loses the minimum
+
+
 def test_bounded_fit_respects_bounds():
     fit = fitting.bounded_fit(
         lambda x: x - 5.0, np.array([0.5]), np.array([0.0]), np.array([1.0]), lambda r: 1.0
