@@ -678,6 +678,7 @@ def _judge(
 
 
 HELDOUT_CHECK = "heldout_improvement_ci_excludes_zero"
+REPORTED_CHECK = "reported_interval_excludes_null"  # set (False) only on a dropped effect
 
 
 def refit_with_recalibration(
@@ -905,10 +906,20 @@ def _screen_nominal_too(
 
 def _excludes_null(plist: tuple[Parameter, ...], intervals: dict[str, Any]) -> bool:
     """Acceptance rule (c): some size parameter's interval excludes its null value. Applied to
-    the statistical intervals; read again on the form-widened ones (reported, not re-applied)."""
+    the statistical intervals, and again to the form-widened ones (doubtful_effects)."""
     return any(
         p.size and (intervals[p.name][0] > p.null or intervals[p.name][1] < p.null) for p in plist
     )
+
+
+def doubtful_effects(selected: list[Candidate]) -> list[int]:
+    """The selected effects (indices) whose reported, form-widened interval no longer excludes
+    the null value: rule (c) read on what the report states (since session 11)."""
+    return [
+        i
+        for i, c in enumerate(selected)
+        if not _excludes_null(LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals)
+    ]
 
 
 def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float]:
@@ -929,7 +940,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     factors = recal["factors"]
     if factors != NOMINAL:  # the step error of the recalibrated model, from here on
         problem.correct_time_step(factors)
-    problem.align(factors, ())
+    base_shift = problem.align(factors, ())
     base = problem.predict(factors, ()).accel
     base_metrics = response_metrics(problem.meas - problem.bias(base), base, problem.fs)
     effects: Effects = ()
@@ -937,6 +948,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     current_metrics = base_metrics
     all_candidates: list[Candidate] = []
     selected: list[Candidate] = []
+    dropped: list[Candidate] = []  # selected, then dropped on the form-widened interval
     for _round in range(MAX_EFFECTS):
         if selected and problem.error(current, problem.fit_mask) <= STOP_NRMSE:
             break
@@ -1056,6 +1068,30 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
         if adopted is not None:
             current = adopted
+        # rule (c) once more, on the reported intervals: an effect that one of its own stated
+        # laws cannot tell from zero is not found, and the rest are refitted without it
+        # (session 11, clearance x0.5 seed 1: the gap not fitted, a 5.3 kg mode at 5.4 Hz
+        # selected instead, 1.5-9.0 kg under the stated law, -0.2-10.7 under the heavy form)
+        while selected and (doubtful := doubtful_effects(selected)):
+            for i in doubtful:
+                selected[i].checks[REPORTED_CHECK] = False
+            dropped += [selected[i] for i in doubtful]
+            selected = [c for i, c in enumerate(selected) if i not in doubtful]
+            effects = tuple(e for i, e in enumerate(effects) if i not in doubtful)
+            if not selected:  # back to the recalibrated model
+                factors, current = recal["factors"], base
+                problem.correct_time_step(factors)
+                problem.shift_s = base_shift
+                break
+            problem.correct_time_step(factors, effects)
+            refit = joint_fit(problem, factors, effects)
+            factors, effects, current = refit.factors, refit.effects, refit.pred
+            problem.shift_s = refit.shift_s
+            for cand, p, iv in zip(selected, refit.parameters, refit.intervals, strict=True):
+                cand.parameters, cand.intervals = p, iv
+            factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
+            if adopted is not None:
+                current = adopted
         current_metrics = response_metrics(
             problem.meas - problem.bias(current), current, problem.fs
         )
@@ -1133,8 +1169,9 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                         "interval_excludes_null": _excludes_null(
                             LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals
                         ),
+                        "dropped": c in dropped,
                     }
-                    for c in selected
+                    for c in [*selected, *dropped]
                 ],
                 "simulations": problem.simulations,
                 "settles": problem.cache.settles,

@@ -9,6 +9,7 @@ from pathlib import Path
 from typer.testing import CliRunner
 
 from cli.main import app
+from sim.loop.effects import LIBRARY
 
 runner = CliRunner()
 
@@ -27,4 +28,10 @@ def diagnose_synthetic(
     result = runner.invoke(app, ["diagnose", str(dataset), "--json"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.output[result.output.index("{") :])
+    for chosen in report["selected"]:  # rule (c) holds on the interval the report states
+        sizes = [p for p in LIBRARY[chosen["effect"]].parameters if p.size]
+        assert any(
+            not chosen["intervals"][p.name][0] <= p.null <= chosen["intervals"][p.name][1]
+            for p in sizes
+        ), chosen
     return report, json.loads((out / "truth.json").read_text())

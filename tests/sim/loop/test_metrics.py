@@ -194,3 +194,20 @@ def test_the_mass_offset_forms_move_the_platform_cm_with_the_mass():
     assert x0 == base.to_dict()["parts"]["main_platform_and_extension"]["cm_m"][0]
     assert cm_x("forward") - x0 == pytest.approx(0.3 * 40.0 / (m + 40.0), rel=1e-12)
     assert cm_x("rearward") - x0 == pytest.approx(-0.3 * 40.0 / (m + 40.0), rel=1e-12)
+
+
+def test_an_effect_whose_reported_interval_reaches_zero_is_doubtful():
+    """Rule (c) on the interval the report states: clearance x0.5 seed 1 of session 11 had a
+    5.3 kg structural mode selected, 1.5-9.0 kg under its stated law and -0.2-10.7 kg once the
+    heavy-damping form widened it; the frequency is not a size and does not count."""
+    from sim.loop.diagnose import Candidate, doubtful_effects
+
+    def mode(mass_kg: list[float]) -> Candidate:
+        return Candidate(
+            "structural_mode", 0.5, intervals={"modal_mass_kg": mass_kg, "frequency_hz": [5.1, 5.7]}
+        )
+
+    gap = Candidate("clearance", 0.9, intervals={"gap_rad": [3.3e-4, 3.4e-4]})
+    assert doubtful_effects([gap, mode([1.48, 9.05])]) == []
+    assert doubtful_effects([gap, mode([-0.17, 10.7])]) == [1]
+    assert doubtful_effects([mode([-0.17, 10.7]), gap]) == [0]  # the first effect too
