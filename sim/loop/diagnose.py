@@ -922,6 +922,25 @@ def doubtful_effects(selected: list[Candidate]) -> list[int]:
     ]
 
 
+def _refit_without(
+    problem: ResponseProblem,
+    factors: tuple[float, ...],
+    effects: Effects,
+    selected: list[Candidate],
+    drop: list[int],
+) -> tuple[list[Candidate], tuple[float, ...], Effects, np.ndarray]:
+    """The selected effects without those at the indices `drop`, refitted together with the
+    recalibration on the step correction of what is kept (the final fit's two drop rules)."""
+    kept = [c for i, c in enumerate(selected) if i not in drop]
+    effects = tuple(e for i, e in enumerate(effects) if i not in drop)
+    problem.correct_time_step(factors, effects)
+    refit = joint_fit(problem, factors, effects)
+    problem.shift_s = refit.shift_s
+    for cand, p, iv in zip(kept, refit.parameters, refit.intervals, strict=True):
+        cand.parameters, cand.intervals = p, iv
+    return kept, refit.factors, refit.effects, refit.pred
+
+
 def _rank(c: Candidate, selected: list[Candidate]) -> tuple[int, int, int, float]:
     """The report's order: selected effects first, then candidates that passed every check,
     then the other fitted ones, then the screened-only; by score within each."""
@@ -1048,23 +1067,10 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
         # an effect added in a later round whose size the final fit no longer tells from zero
         # is dropped, and the others refitted without it (quadratic damping seed 3, session 8:
         # a second-round gap of 1.7e-6 rad, final 95 % interval -7.6e-6..1.1e-5, was kept)
-        unsure = [
-            i
-            for i, cand in enumerate(selected)
-            if i > 0
-            and not _excludes_null(
-                LIBRARY[cand.effect].parameters_for("accelerometer"), cand.intervals
+        if unsure := [i for i in doubtful_effects(selected) if i > 0]:
+            selected, factors, effects, current = _refit_without(
+                problem, factors, effects, selected, unsure
             )
-        ]
-        if unsure:
-            selected = [c for i, c in enumerate(selected) if i not in unsure]
-            effects = tuple(e for i, e in enumerate(effects) if i not in unsure)
-            problem.correct_time_step(factors, effects)
-            refit = joint_fit(problem, factors, effects)
-            factors, effects, current = refit.factors, refit.effects, refit.pred
-            problem.shift_s = refit.shift_s
-            for cand, p, iv in zip(selected, refit.parameters, refit.intervals, strict=True):
-                cand.parameters, cand.intervals = p, iv
         factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
         if adopted is not None:
             current = adopted
@@ -1076,19 +1082,15 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             for i in doubtful:
                 selected[i].checks[REPORTED_CHECK] = False
             dropped += [selected[i] for i in doubtful]
-            selected = [c for i, c in enumerate(selected) if i not in doubtful]
-            effects = tuple(e for i, e in enumerate(effects) if i not in doubtful)
-            if not selected:  # back to the recalibrated model
+            if len(doubtful) == len(selected):  # back to the recalibrated model
+                selected, effects = [], ()
                 factors, current = recal["factors"], base
                 problem.correct_time_step(factors)
                 problem.shift_s = base_shift
                 break
-            problem.correct_time_step(factors, effects)
-            refit = joint_fit(problem, factors, effects)
-            factors, effects, current = refit.factors, refit.effects, refit.pred
-            problem.shift_s = refit.shift_s
-            for cand, p, iv in zip(selected, refit.parameters, refit.intervals, strict=True):
-                cand.parameters, cand.intervals = p, iv
+            selected, factors, effects, current = _refit_without(
+                problem, factors, effects, selected, doubtful
+            )
             factors, effects, adopted = form_uncertainty(problem, factors, effects, selected)
             if adopted is not None:
                 current = adopted

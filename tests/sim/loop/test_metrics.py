@@ -131,7 +131,7 @@ def test_bounded_fit_takes_a_step_per_parameter_fine_enough_for_a_ringing_freque
             lambda r: 1.0,
             step=step,
             max_nfev=6,
-        )  # fmt: skip
+        )
         for label, step in (("coarse", 0.02), ("fine", np.array([0.02, 0.005 / 10.5])))
     }
     fine = fits["fine"]
