@@ -1,0 +1,162 @@
+"""An effect's own time-step error and law difference, and what each does to its fitted size.
+
+    .venv/bin/python benchmarks/effect_step.py [--effect structural_mode,trapped_air] [--test curb]
+
+The diagnosis fits two effects with a bias larger than their intervals (sessions 11 and 12): the
+structural mode's modal mass 5-7 % high at every seed, and trapped air's softening 0.1-0.3 %
+low. This script isolates the effect from the rest of the diagnosis. On the nominal test (loads
+on, no sensor chain, no noise, no recalibration) it takes the effect's own contribution, the
+response with the effect minus the response without it at the same step, at the truth of one
+synthetic seed, and prints:
+
+- the contribution's RMS (longitudinal specific force) at 1, 0.5 and 0.25 ms (the generator's
+  step) for the library's element, its first-order extrapolation to a zero step, and the
+  generator's element at 0.25 ms;
+- the size that a one-parameter fit finds (the structural mode's frequency held at the truth):
+  the 1 ms model on its own 1 ms contribution (a check: it must return the truth); on the
+  generator's contribution, the 1 ms model uncorrected and with the diagnosis's step
+  correction (2 x the 0.5 ms model minus the 1 ms one, STEP_EXTRAPOLATION = 2); the corrected
+  model on the library element at 0.25 ms (the step alone); and the library at 0.25 ms on the
+  generator at 0.25 ms (the law alone).
+
+What the structural mode shows: its element couples the oscillator to the platform explicitly
+(the force computed at a step's start acts over the whole step; a one-step lag in a spring k
+acts as a damper -k h, at 1 ms about two-thirds of the mode's 1.5 % damping), so the
+contribution converges at first order and the generator at 0.25 ms is not converged either.
+Session 12: RMS 0.4694 / 0.4568 / 0.4502 m/s^2 at 1 / 0.5 / 0.25 ms (0.4441 extrapolated); the
+corrected model fits the modal mass +2.2 % on the generator, +2.2 % on the library at 0.25 ms
+(so the step, not the law: the law alone +0.02 %), the uncorrected 1 ms model -7.9 %.
+
+What trapped air shows: its contribution converges faster than first order (0.1256 / 0.1232 /
+0.1228: differences 0.0024 then 0.0004), so the correction's first-order factor, measured on the
+stiffness ratio, over-corrects it (0.1207 extrapolated). In isolation that fits the softening
++0.37 % (step) and +0.44 % (step and law; the law alone +0.07 %), the uncorrected model -0.09 %;
+the diagnosis's -0.1..-0.3 % is therefore not the isolated effect's, and comes from the joint
+fit with the recalibration. One extrapolation factor for every effect is the common finding.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from sim.loop import elements
+from sim.loop.simulate import ResponseSimulator
+from sim.params import LiftParams
+
+SAMPLE_HZ, DURATION_S = 200.0, 6.0
+STEPS_S = (1e-3, 5e-4, 2.5e-4)
+
+
+@dataclass(frozen=True)
+class Case:
+    parameter: str
+    truth: float  # the synthetic seed's true value
+    seed: str
+    library: Callable[[float], elements.Element]
+    generator: Callable[[float], elements.Element]
+    bounds: tuple[float, float]
+    xatol: float
+
+
+MODE_HZ = 3.098930323216777  # structural mode seed 1's frequency
+CASES = {
+    "structural_mode": Case(
+        "modal_mass_kg",
+        35.38379336564692,
+        "structural mode seed 1",
+        lambda m: elements.StructuralMode(m, MODE_HZ, 0.015),  # the generator's damping ratio
+        lambda m: elements.StructuralMode(m, MODE_HZ, 0.015, 200.0, 4),  # as synth.py
+        (20.0, 50.0),
+        0.01,
+    ),
+    "trapped_air": Case(
+        "softening",
+        0.45716,
+        "trapped air seed 5",
+        lambda s: elements.TrappedAir(softening=s),
+        lambda s: elements.TrappedAir(softening=s, exact=True),  # as synth.py
+        (0.40, 0.52),
+        2e-6,
+    ),
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--effect", default="structural_mode,trapped_air")
+    ap.add_argument("--test", default="curb", choices=["curb", "pothole"])
+    args = ap.parse_args()
+    params = LiftParams.default().with_overrides({"loads_on": True})
+    t_s = np.arange(0.0, DURATION_S, 1.0 / SAMPLE_HZ)
+    sims: dict[float, ResponseSimulator] = {}
+    started = time.perf_counter()
+
+    def run(dt: float, element: elements.Element | None) -> np.ndarray:
+        if dt not in sims:
+            tol = 1e-7 if dt < 5e-4 else 1e-4  # as synth.py and the diagnosis settle
+            sims[dt] = ResponseSimulator(args.test, params, 0.29, dt, DURATION_S + 0.1, tol)
+        out = sims[dt].run([] if element is None else [element])
+        a = out.accel_m_per_s2
+        return np.column_stack([np.interp(t_s, out.t_s, a[:, i]) for i in range(3)])
+
+    without = {dt: run(dt, None) for dt in STEPS_S}
+
+    def rms_x(a: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(a[:, 0] ** 2)))
+
+    for name in args.effect.split(","):
+        case = CASES[name]
+
+        def library(dt: float, value: float, case: Case = case) -> np.ndarray:
+            return run(dt, case.library(value)) - without[dt]
+
+        def corrected(value: float) -> np.ndarray:
+            return 2 * library(5e-4, value) - library(1e-3, value)
+
+        generator = run(2.5e-4, case.generator(case.truth)) - without[2.5e-4]
+        print(f"\n{name} ({case.seed}: {case.parameter} = {case.truth:.5g})")
+        print("  contribution, RMS of the longitudinal specific force (m/s^2):")
+        rms = {dt: rms_x(library(dt, case.truth)) for dt in STEPS_S}
+        for dt, r in rms.items():
+            print(f"    library element   {dt * 1e3:4.2f} ms: {r:.4f}")
+        print(f"    library, extrapolated to 0 ms: {2 * rms[5e-4] - rms[1e-3]:.4f}")
+        print(f"    generator element 0.25 ms: {rms_x(generator):.4f}")
+
+        def fitted(
+            model: Callable[[float], np.ndarray], target: np.ndarray, c: Case = case
+        ) -> float:
+            res = minimize_scalar(
+                lambda v: float(np.sum((model(v) - target)[:, [0, 2]] ** 2)),
+                bounds=c.bounds,
+                method="bounded",
+                options={"xatol": c.xatol},
+            )
+            return float(res.x)
+
+        fits = (
+            ("1 ms model on its own 1 ms (check)",
+             lambda v: library(1e-3, v), library(1e-3, case.truth)),
+            ("1 ms model, uncorrected, on the generator", lambda v: library(1e-3, v), generator),
+            ("corrected model (the diagnosis's) on the generator", corrected, generator),
+            ("corrected model on the library at 0.25 ms (step alone)",
+             corrected, library(2.5e-4, case.truth)),
+            ("library at 0.25 ms on the generator (law alone)",
+             lambda v: library(2.5e-4, v), generator),
+        )  # fmt: skip
+        print(f"  {case.parameter} fitted (truth {case.truth:.5g}):")
+        for label, model, target in fits:
+            found = fitted(model, target)
+            print(f"    {label:56s} {found:9.5g} ({100 * (found / case.truth - 1):+.3f} %)")
+    print(f"\nwall {time.perf_counter() - started:.0f} s")
+    for sim in sims.values():
+        sim.close()
+
+
+if __name__ == "__main__":
+    main()
