@@ -14,8 +14,9 @@ synthetic seed, and prints:
   generator's element at 0.25 ms;
 - the size that a one-parameter fit finds (the structural mode's frequency held at the truth):
   the 1 ms model on its own 1 ms contribution (a check: it must return the truth); on the
-  generator's contribution, the 1 ms model uncorrected and with the diagnosis's step
-  correction (2 x the 0.5 ms model minus the 1 ms one, STEP_EXTRAPOLATION = 2); the corrected
+  generator's contribution, the 1 ms model uncorrected, with the diagnosis's step correction
+  (2 x the 0.5 ms model minus the 1 ms one, STEP_EXTRAPOLATION = 2), and the 0.5 ms model as
+  it is (a correction that assumed a high order of convergence, factor 1); the corrected
   model on the library element at 0.25 ms (the step alone); and the library at 0.25 ms on the
   generator at 0.25 ms (the law alone).
 
@@ -25,14 +26,17 @@ acts as a damper -k h, at 1 ms about two-thirds of the mode's 1.5 % damping), so
 contribution converges at first order and the generator at 0.25 ms is not converged either.
 Session 12: RMS 0.4694 / 0.4568 / 0.4502 m/s^2 at 1 / 0.5 / 0.25 ms (0.4441 extrapolated); the
 corrected model fits the modal mass +2.2 % on the generator, +2.2 % on the library at 0.25 ms
-(so the step, not the law: the law alone +0.02 %), the uncorrected 1 ms model -7.9 %.
+(so the step, not the law: the law alone +0.02 %), the uncorrected 1 ms model -7.9 %, the
+0.5 ms model as it is -2.9 %: the two corrections bracket the truth.
 
 What trapped air shows: its contribution converges faster than first order (0.1256 / 0.1232 /
 0.1228: differences 0.0024 then 0.0004), so the correction's first-order factor, measured on the
 stiffness ratio, over-corrects it (0.1207 extrapolated). In isolation that fits the softening
-+0.37 % (step) and +0.44 % (step and law; the law alone +0.07 %), the uncorrected model -0.09 %;
-the diagnosis's -0.1..-0.3 % is therefore not the isolated effect's, and comes from the joint
-fit with the recalibration. One extrapolation factor for every effect is the common finding.
++0.37 % (step) and +0.44 % (step and law; the law alone +0.07 %), the 0.5 ms model as it is
++0.19 %, the uncorrected model -0.09 %. The diagnosis fits it 0.1-0.3 % low, so its bias is
+not the isolated effect's; the joint fit with the recalibration is the suspect (not checked).
+Common to both: one extrapolation factor for every effect, though each converges at its own
+order.
 """
 
 from __future__ import annotations
@@ -144,6 +148,8 @@ def main() -> None:
              lambda v: library(1e-3, v), library(1e-3, case.truth)),
             ("1 ms model, uncorrected, on the generator", lambda v: library(1e-3, v), generator),
             ("corrected model (the diagnosis's) on the generator", corrected, generator),
+            ("0.5 ms model, as it is (correction factor 1), on the generator",
+             lambda v: library(5e-4, v), generator),
             ("corrected model on the library at 0.25 ms (step alone)",
              corrected, library(2.5e-4, case.truth)),
             ("library at 0.25 ms on the generator (law alone)",
@@ -152,7 +158,7 @@ def main() -> None:
         print(f"  {case.parameter} fitted (truth {case.truth:.5g}):")
         for label, model, target in fits:
             found = fitted(model, target)
-            print(f"    {label:56s} {found:9.5g} ({100 * (found / case.truth - 1):+.3f} %)")
+            print(f"    {label:64s} {found:9.5g} ({100 * (found / case.truth - 1):+.3f} %)")
     print(f"\nwall {time.perf_counter() - started:.0f} s")
     for sim in sims.values():
         sim.close()
