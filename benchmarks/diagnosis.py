@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import sim.loop.diagnose as diagnose_module
 from sim.loop.dataset import load_dataset
 from sim.loop.diagnose import diagnose_response
 from sim.loop.effects import EFFECT_NAMES
@@ -84,6 +85,7 @@ def run_case(name: str, spec: dict[str, Any], seed: int, size: float, work: Path
         "truth": truth["effects"],
         "recalibration": report["after"]["metrics"]["recalibration_factors"],
         "true_factors": truth["parameter_factors"],
+        "step_extrapolation": diagnose_module.STEP_EXTRAPOLATION,
     }
 
 
@@ -141,7 +143,16 @@ def main() -> None:
     ap.add_argument("--log", type=Path, default=Path("benchmarks/diagnosis_results.jsonl"))
     ap.add_argument("--workdir", type=Path, default=None)
     ap.add_argument("--summary-only", action="store_true")
+    ap.add_argument(
+        "--step-extrapolation",
+        type=float,
+        default=None,
+        help="an experiment: the step correction's factor instead of STEP_EXTRAPOLATION (2); "
+        "1.5 aims it at a 0.25 ms response under first order, the generator's own step",
+    )
     args = ap.parse_args()
+    if args.step_extrapolation is not None:
+        diagnose_module.STEP_EXTRAPOLATION = args.step_extrapolation
     all_cases = {**{e: {"effect": e} for e in EFFECT_NAMES}, **SPECIAL}
     names = list(all_cases) if args.cases == "all" else args.cases.split(",")
     sizes = [float(s) for s in args.sizes.split(",")]
