@@ -34,7 +34,8 @@ What trapped air shows: its contribution converges faster than first order (0.12
 stiffness ratio, over-corrects it (0.1207 extrapolated). In isolation that fits the softening
 +0.37 % (step) and +0.44 % (step and law; the law alone +0.07 %), the 0.5 ms model as it is
 +0.19 %, the uncorrected model -0.09 %. The diagnosis fits it 0.1-0.3 % low, so its bias is
-not the isolated effect's; the joint fit with the recalibration is the suspect (not checked).
+not the isolated effect's: it comes through the recalibration. With the diagnosis's correction
+aimed at the generator's 0.25 ms (factor 1.5), its misses come inside (docs/loop.md, session 12).
 Common to both: one extrapolation factor for every effect, though each converges at its own
 order.
 """
