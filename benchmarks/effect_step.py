@@ -52,10 +52,11 @@ from scipy.optimize import minimize_scalar
 
 from sim.loop import elements
 from sim.loop.simulate import ResponseSimulator
+from sim.loop.synth import GENERATOR_SETTLE_KE_TOL_J, GENERATOR_TIME_STEP_S, _generator_elements
 from sim.params import LiftParams
 
 SAMPLE_HZ, DURATION_S = 200.0, 6.0
-STEPS_S = (1e-3, 5e-4, 2.5e-4)
+STEPS_S = (1e-3, 5e-4, GENERATOR_TIME_STEP_S)
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class Case:
     truth: float  # the synthetic seed's true value
     seed: str
     library: Callable[[float], elements.Element]
-    generator: Callable[[float], elements.Element]
+    generator_values: Callable[[float], dict[str, float]]  # synth.py builds its element from them
     bounds: tuple[float, float]
     xatol: float
 
@@ -76,7 +77,7 @@ CASES = {
         35.38379336564692,
         "structural mode seed 1",
         lambda m: elements.StructuralMode(m, MODE_HZ, 0.015),  # the generator's damping ratio
-        lambda m: elements.StructuralMode(m, MODE_HZ, 0.015, 200.0, 4),  # as synth.py
+        lambda m: {"modal_mass_kg": m, "frequency_hz": MODE_HZ},
         (20.0, 50.0),
         0.01,
     ),
@@ -85,7 +86,7 @@ CASES = {
         0.45716,
         "trapped air seed 5",
         lambda s: elements.TrappedAir(softening=s),
-        lambda s: elements.TrappedAir(softening=s, exact=True),  # as synth.py
+        lambda s: {"softening": s},
         (0.40, 0.52),
         2e-6,
     ),
@@ -102,15 +103,19 @@ def main() -> None:
     sims: dict[float, ResponseSimulator] = {}
     started = time.perf_counter()
 
-    def run(dt: float, element: elements.Element | None) -> np.ndarray:
-        if dt not in sims:
-            tol = 1e-7 if dt < 5e-4 else 1e-4  # as synth.py and the diagnosis settle
-            sims[dt] = ResponseSimulator(args.test, params, 0.29, dt, DURATION_S + 0.1, tol)
-        out = sims[dt].run([] if element is None else [element])
+    def simulator(dt: float) -> ResponseSimulator:
+        if dt not in sims:  # settled as synth.py settles the generator, else as the diagnosis
+            extra = (GENERATOR_SETTLE_KE_TOL_J,) if dt == GENERATOR_TIME_STEP_S else ()
+            sims[dt] = ResponseSimulator(args.test, params, 0.29, dt, DURATION_S + 0.1, *extra)
+        return sims[dt]
+
+    def run(dt: float, els: list[elements.Element]) -> np.ndarray:
+        out = simulator(dt).run(els)
         a = out.accel_m_per_s2
         return np.column_stack([np.interp(t_s, out.t_s, a[:, i]) for i in range(3)])
 
-    without = {dt: run(dt, None) for dt in STEPS_S}
+    without = {dt: run(dt, []) for dt in STEPS_S}
+    gen_dt = GENERATOR_TIME_STEP_S
 
     def rms_x(a: np.ndarray) -> float:
         return float(np.sqrt(np.mean(a[:, 0] ** 2)))
@@ -119,12 +124,13 @@ def main() -> None:
         case = CASES[name]
 
         def library(dt: float, value: float, case: Case = case) -> np.ndarray:
-            return run(dt, case.library(value)) - without[dt]
+            return run(dt, [case.library(value)]) - without[dt]
 
         def corrected(value: float) -> np.ndarray:
             return 2 * library(5e-4, value) - library(1e-3, value)
 
-        generator = run(2.5e-4, case.generator(case.truth)) - without[2.5e-4]
+        gen_els = _generator_elements(name, case.generator_values(case.truth), simulator(gen_dt))
+        generator = run(gen_dt, gen_els) - without[gen_dt]
         print(f"\n{name} ({case.seed}: {case.parameter} = {case.truth:.5g})")
         print("  contribution, RMS of the longitudinal specific force (m/s^2):")
         rms = {dt: rms_x(library(dt, case.truth)) for dt in STEPS_S}
@@ -152,9 +158,9 @@ def main() -> None:
             ("0.5 ms model, as it is (correction factor 1), on the generator",
              lambda v: library(5e-4, v), generator),
             ("corrected model on the library at 0.25 ms (step alone)",
-             corrected, library(2.5e-4, case.truth)),
+             corrected, library(gen_dt, case.truth)),
             ("library at 0.25 ms on the generator (law alone)",
-             lambda v: library(2.5e-4, v), generator),
+             lambda v: library(gen_dt, v), generator),
         )  # fmt: skip
         print(f"  {case.parameter} fitted (truth {case.truth:.5g}):")
         for label, model, target in fits:
