@@ -46,7 +46,10 @@ class InputError(ValueError):
 STIFFNESS_RATIO = Range(0.05, 20.0)
 PLATFORM_HEIGHT_M = Range(0.99, 5.8, "m")
 SPEED_M_PER_S = Range(0.0, 2.5, "m/s")
-TIME_STEP_S = Range(2.5e-4, 2.0e-3, "s")
+TIME_STEP_S = Range(2.5e-4, 2.0e-3, "s")  # what a user may ask for (scenarios, jobs, the API)
+# what the model itself accepts: finer steps are for reference solutions (the synthetic-data
+# generator runs at 1/16 ms, docs/loop.md), too slow for a sweep a user would queue
+MODEL_TIME_STEP_S = Range(3.125e-5, 2.0e-3, "s")
 DROP_HEIGHT_M = (1.83, 3.35)
 RATIOS_PER_SWEEP = Range(1, 60)
 SWEEPS_PER_BATCH = Range(1, 50)

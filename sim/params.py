@@ -20,7 +20,7 @@ from functools import cached_property
 from importlib import resources
 from typing import Any
 
-from sim.limits import PLATFORM_HEIGHT_M, STIFFNESS_RATIO, TIME_STEP_S, InputError
+from sim.limits import MODEL_TIME_STEP_S, PLATFORM_HEIGHT_M, STIFFNESS_RATIO, InputError
 
 PART_NAMES = (
     "base",
@@ -241,4 +241,4 @@ class LiftParams:
 
 
 def check_time_step(dt: float) -> float:
-    return TIME_STEP_S.check("time_step_s", dt)
+    return MODEL_TIME_STEP_S.check("time_step_s", dt)

@@ -18,7 +18,7 @@ import numpy as np
 
 from sim import analysis, terrain
 from sim.assembly import set_travel_speed, settled_lift
-from sim.limits import RESPONSE_TESTS, SPEED_M_PER_S, STIFFNESS_RATIO, InputError
+from sim.limits import RESPONSE_TESTS, SPEED_M_PER_S, STIFFNESS_RATIO, TIME_STEP_S, InputError
 from sim.model import LiftModel, Record
 from sim.params import LiftParams
 from sim.provenance import provenance
@@ -190,7 +190,7 @@ def run_response_job(spec: dict[str, Any]) -> dict[str, Any]:
         spec.get("test", "curb"),
         params,
         speed_m_per_s=float(options.get("speed_m_per_s", 0.29)),
-        time_step_s=float(options.get("time_step_s", 1e-3)),
+        time_step_s=TIME_STEP_S.check("time_step_s", float(options.get("time_step_s", 1e-3))),
         duration_s=float(options.get("duration_s", 8.0)),
     )
     return result.to_dict()

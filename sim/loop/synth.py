@@ -1,8 +1,9 @@
 """Synthetic measurements with an undeclared effect (`scissorlift synth`), for testing the loop.
 
 To avoid fitting the generator with itself, the generator differs from what the diagnosis fits:
-- the full model at a finer step (0.25 ms; the diagnosis runs at 1 ms and corrects its step
-  error with a 0.5 ms simulation, so the generator is finer than either);
+- the full model at a finer step (1/16 ms; the diagnosis runs at 1 ms and extrapolates its step
+  error to zero from 0.5 ms and, in the final fit, 0.25 ms simulations; the generator is finer
+  than any of them, and nearer the step-free response than the diagnosis's extrapolation);
 - higher-fidelity effect laws (sim.loop.elements: hard gap, LuGre, Dahl, exact gas law, a
   stiffening secondary mode, a three-axis sensor rotation, a mass offset that also moves the CM);
 - nominal parameters perturbed by a few percent (stiffness ratio, tyre stiffness and damping);
@@ -30,7 +31,14 @@ from sim.loop.residual import sensor_filter
 from sim.loop.simulate import ResponseSimulator
 from sim.params import LiftParams
 
-GENERATOR_TIME_STEP_S = 2.5e-4  # a quarter of the diagnosis step, finer than its 0.5 ms correction
+# The model's step error is first order down to 1/16 ms (curb, session 13: rms against the
+# step-free response, extrapolated from 1/8 and 1/16 ms, 0.088 / 0.043 / 0.022 / 0.011 / 0.0054
+# m/s^2 in z at 1 / 0.5 / 0.25 / 0.125 / 0.0625 ms). The diagnosis aims at the step-free response;
+# at 0.25 ms (until session 12) the generator sat a quarter of the 1 ms error from it, and the
+# trapped air's and structural mode's intervals missed by that (docs/loop.md). At 1/16 ms it sits
+# 0.0037 m/s^2 from it, below the diagnosis's own extrapolation error (0.0028-0.0075); a
+# 6 s record costs 20 s.
+GENERATOR_TIME_STEP_S = 6.25e-5
 SAMPLE_RATE_HZ = 200.0
 ANTI_ALIAS_HZ = 80.0
 ANTI_ALIAS_ORDER = 4  # causal Butterworth, declared in the dataset's sensor block
@@ -197,8 +205,8 @@ def synthesize(
     meta = {
         "kind": "accelerometer",
         "title": f"synthetic {test} test, seed {seed}",
-        "source": "scissorlift synth (full model at 0.25 ms with an undeclared effect and a "
-        "sensor model); see docs/loop.md",
+        "source": f"scissorlift synth (full model at {GENERATOR_TIME_STEP_S * 1e3:g} ms with an "
+        "undeclared effect and a sensor model); see docs/loop.md",
         "conditions": {
             "test": test,
             "speed_m_per_s": 0.29,
