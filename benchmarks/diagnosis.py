@@ -86,6 +86,8 @@ def run_case(name: str, spec: dict[str, Any], seed: int, size: float, work: Path
         "recalibration": report["after"]["metrics"]["recalibration_factors"],
         "true_factors": truth["parameter_factors"],
         "step_extrapolation": diagnose_module.STEP_EXTRAPOLATION,
+        "final_step_divisor": diagnose_module.FINAL_STEP_DIVISOR,
+        "generator_time_step_s": truth["generator_time_step_s"],
     }
 
 

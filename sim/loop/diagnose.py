@@ -22,7 +22,8 @@
    with the recalibration and judged again (refit_with_recalibration).
 5. Repeat from 3 with the accepted effects in the model, at most MAX_EFFECTS times.
 6. Final fit: recalibration and the selected effects together (twice, the step correction
-   moved between); then each selected effect is refitted with the recalibration under its law's
+   moved between; from here on the correction extrapolates from the half and the quarter step,
+   FINAL_STEP_DIVISOR); then each selected effect is refitted with the recalibration under its law's
    stated alternative forms, its interval widened to cover them, and a form the data prefer
    decisively adopted (form_uncertainty).
 
@@ -82,6 +83,12 @@ RECALIBRATION = (  # name, parameter path, bounds of the factor on the nominal v
 # 0.5 ms against a 0.25 ms record gave stiffness-ratio errors of +1.46 % and +0.43 %, the 3 : 1
 # of first order; 2 x (fine - coarse) then aims at the step-free response
 STEP_EXTRAPOLATION = 2.0
+# the final fit's correction extrapolates from the two finest of 1, 1/2 and 1/4 of the step: the
+# error first order down to 1/16 ms (session 13, curb: rms in z against the step-free response
+# 0.088 / 0.043 / 0.022 m/s^2 at 1 / 0.5 / 0.25 ms), 2 x 0.5 ms - 1 ms leaves 0.0075 of it,
+# 2 x 0.25 ms - 0.5 ms 0.0028 (trapped air and structural mode alike), for one 0.25 ms
+# simulation (5 s) per move of the correction. The screening keeps the half step alone.
+FINAL_STEP_DIVISOR = 4
 NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
 JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
 EFFECT_STEP = 0.02  # an effect's own fit's step, unit coordinates
@@ -186,7 +193,10 @@ class ResponseProblem:
         self.weights = self._weights(raw)
         self.shift_s = 0.0
         self._raw: dict[Any, tuple[np.ndarray, np.ndarray, bool, str]] = {}
-        self._numerical: dict[tuple[tuple[float, ...], Effects], np.ndarray] = {}
+        self._numerical: dict[tuple[int, tuple[float, ...], Effects], np.ndarray] = {}
+        # the finest step of the correction, as a divisor of the fit's: 2 while screening,
+        # FINAL_STEP_DIVISOR in the final fit (the two finest steps extrapolated)
+        self.step_divisor = 2
         self._correction: np.ndarray | None = None
         self.correction_at: dict[str, Any] | None = None
         self.simulations = 0
@@ -267,17 +277,19 @@ class ResponseProblem:
         self.shift_s = float(fine[int(np.argmin([cost(s) for s in fine]))])
         return self.shift_s
 
-    def _step_delta(self, recal: tuple[float, ...], effects: Effects = ()) -> np.ndarray:
-        """The model's time-step error on its own time grid: the model at half the step minus
-        the same at the fit's step (both through the sensor's filter)."""
+    def _step_delta(
+        self, recal: tuple[float, ...], effects: Effects = (), divisor: int = 2
+    ) -> np.ndarray:
+        """The model's time-step error on its own time grid: the model at the step / `divisor`
+        minus the same at the fit's step (both through the sensor's filter)."""
         dynamic = self._dynamic(effects)
-        key = (tuple(round(x, 10) for x in recal), dynamic)
+        key = (divisor, tuple(round(x, 10) for x in recal), dynamic)
         if key not in self._numerical:
             fine = ResponseSimulator(
                 self.cache.test,
                 self.params_for(recal, dynamic),
                 self.cache.speed,
-                self.cache.dt / 2,
+                self.cache.dt / divisor,
                 self.cache.duration,
                 self.cache.settle_ke_tol_j,
             )
@@ -296,21 +308,36 @@ class ResponseProblem:
                 )
         return self._numerical[key]
 
+    def step_correction(self, recal: tuple[float, ...], effects: Effects = ()) -> np.ndarray:
+        """Step-free response minus the model at the fit's step, extrapolated (first order,
+        STEP_EXTRAPOLATION) from the two finest steps: g0 = g_f + (F - 1) (g_f - g_p) for the
+        finest g_f and the next g_p, so the correction is F (g_f - g) - (F - 1) (g_p - g)."""
+        finest = self._step_delta(recal, effects, self.step_divisor)
+        if self.step_divisor == 2:
+            return STEP_EXTRAPOLATION * finest
+        previous = self._step_delta(recal, effects, self.step_divisor // 2)
+        return STEP_EXTRAPOLATION * finest - (STEP_EXTRAPOLATION - 1.0) * previous
+
     def correct_time_step(self, recal: tuple[float, ...] | None, effects: Effects = ()) -> None:
         """Add the time-step error at (`recal`, `effects`) to every later prediction (None:
         stop). An additive multi-fidelity correction: the step error changes little over the
-        parameters' range, so the fit at 1 ms then targets the step-free response, at one fine
-        simulation's cost. Without it the fit at 1 ms bends the recalibration to mimic the step
-        error (clean curb seed 1 against a 0.25 ms record: stiffness-ratio factor 1.0153 for a
-        true 1.0007; corrected 0.9983). The effects' own step error (a gap's sharp corners) is
-        included once they are known (the diagnosis refreshes the correction as it selects)."""
-        self._correction = (
-            None if recal is None else STEP_EXTRAPOLATION * self._step_delta(recal, effects)
-        )
+        parameters' range, so the fit at 1 ms then targets the step-free response, at the cost
+        of the fine simulations at one point. Without it the fit at 1 ms bends the
+        recalibration to mimic the step error (clean curb seed 1 against a 0.25 ms record:
+        stiffness-ratio factor 1.0153 for a true 1.0007; corrected 0.9983). The effects' own
+        step error (a gap's sharp corners) is included once they are known (the diagnosis
+        refreshes the correction as it selects)."""
+        self._correction = None if recal is None else self.step_correction(recal, effects)
         self.correction_at = (
             None
             if recal is None
-            else {"recalibration_factors": list(recal), "effects": [list(e) for e in effects]}
+            else {
+                "recalibration_factors": list(recal),
+                "effects": [list(e) for e in effects],
+                "fine_time_steps_s": [
+                    self.cache.dt / d for d in (2, 4, 8, 16) if d <= self.step_divisor
+                ][-2:],
+            }
         )
 
     def recorrected(self, recal: tuple[float, ...], effects: Effects) -> np.ndarray:
@@ -397,7 +424,7 @@ def recalibrate(
     start = np.ones(len(low))
     start[0] = _stiffness_start(problem, effects, low[0], high[0])
     fit = fitting.bounded_fit(
-        fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev
+        fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev, channels=3
     )
     names = [n for n, _p, _lo, _hi in RECALIBRATION]
     return {
@@ -564,6 +591,9 @@ def _fit_effect(
         if p.size and abs(x0[i] - p.null) < 1e-3 * (p.high - p.low):
             x0[i] = p.probe
     steps = np.array(unit_steps(plist, EFFECT_STEP))
+    # one variance pooled over the three axes here (selection's rule (c)): the per-axis
+    # covariance (fitting.channel_covariance) is the reported intervals' (joint_fit, session 13)
+    # and reaches selection once the controls have been rerun with it
     return fitting.bounded_fit(
         fun, x0, low, high, problem.n_eff_ratio, step=steps, max_nfev=max_nfev
     )
@@ -764,6 +794,7 @@ def joint_fit(
             [JOINT_STEP] * nrec + [v for pl in plists for v in unit_steps(pl, JOINT_STEP)]
         ),
         max_nfev=max_nfev,
+        channels=3,  # each axis's own variance and n_eff (fitting.channel_covariance)
     )
     new_factors, new_effects = unpack(fit.values)
     params, intervals, i = [], [], nrec
@@ -1041,6 +1072,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             problem.meas - problem.bias(current), current, problem.fs
         )
     if selected:  # final fit: recalibration and the selected effects together (full model)
+        problem.step_divisor = FINAL_STEP_DIVISOR  # its correction from the two finest steps
         # starts: the sequential fit and, unless that already sits on the nominal model, the
         # effects refitted on it; the lower SSE on the fitted blocks wins. Then, as often as
         # STEP_PASSES says, the step correction is moved to the fit's point and the fit repeated
@@ -1178,8 +1210,12 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                 "simulations": problem.simulations,
                 "settles": problem.cache.settles,
                 "settle_ke_tol_j": problem.cache.settle_ke_tol_j,
-                "time_step_correction": {
+                "time_step_correction": {  # to the step-free response (step_correction)
                     "fine_time_step_s": problem.cache.dt / 2,
+                    "final_fine_time_steps_s": [
+                        problem.cache.dt / (FINAL_STEP_DIVISOR // 2),
+                        problem.cache.dt / FINAL_STEP_DIVISOR,
+                    ],
                     "extrapolation": STEP_EXTRAPOLATION,
                     "at": problem.correction_at,
                 },

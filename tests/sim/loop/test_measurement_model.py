@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.loop import diagnose
+from sim.loop import diagnose, synth
 from sim.loop.dataset import load_dataset
 from sim.loop.simulate import ResponseSimulator, SimulatorCache
 from sim.loop.synth import synthesize
@@ -65,7 +65,12 @@ def test_the_step_error_is_first_order_as_the_correction_assumes(clean):
     parameters, 3 s, through the sensor's filter), the errors against 0.25 ms must stand near
     (1 - 1/4) : (1/2 - 1/4) = 3 : 1, and the step-free response extrapolated from 1 and 0.5 ms
     must agree with the one extrapolated from 0.5 and 0.25 ms far better than 1 ms agrees with
-    0.25 ms (session 8: rms 0.068 and 0.024 m/s^2, ratio 2.86)."""
+    0.25 ms (session 8: rms 0.068 and 0.024 m/s^2, ratio 2.86).
+
+    Against the step-free response extrapolated from the generator's step and twice it (1/16
+    and 1/8 ms), the generator must sit a quarter as far as 0.25 ms does, and the final fit's
+    extrapolation (0.5 and 0.25 ms) nearer than the screening's (1 and 0.5 ms): session 13,
+    0.0037 / 0.022 and 0.0028 / 0.0075 m/s^2."""
     path, true = clean
     problem = diagnose.ResponseProblem(load_dataset(path))
     params = problem.params_for(true, ())
@@ -73,8 +78,9 @@ def test_the_step_error_is_first_order_as_the_correction_assumes(clean):
     problem.close()
     grid = np.arange(0.0, 3.0, 1e-3)
     runs = {}
-    for dt in (1e-3, 5e-4, 2.5e-4):
-        sim = ResponseSimulator("curb", params, 0.29, dt, 3.1)
+    fine = synth.GENERATOR_TIME_STEP_S
+    for dt in (1e-3, 5e-4, 2.5e-4, 2 * fine, fine):
+        sim = ResponseSimulator("curb", params, 0.29, dt, 3.1, synth.GENERATOR_SETTLE_KE_TOL_J)
         try:
             out = sim.run()
         finally:
@@ -94,6 +100,12 @@ def test_the_step_error_is_first_order_as_the_correction_assumes(clean):
     print("rms step errors", e1, e2, disagreement)
     assert 2.2 < e1 / e2 < 4.0
     assert disagreement < 0.4 * e1
+    free = 2.0 * runs[fine] - runs[2 * fine]
+    generator, quarter = rms(runs[fine] - free), rms(ref - free)
+    final, screening = rms(limit_fine - free), rms(limit_coarse - free)
+    print("against the step-free response", generator, quarter, final, screening)
+    assert generator < 0.3 * quarter
+    assert final < 0.6 * screening
 
 
 def test_the_fitted_model_responds_smoothly_to_its_parameters():
