@@ -3,7 +3,9 @@
 Parameters are fitted in unit coordinates u in [0, 1] (value = low + u (high - low)) with
 scipy.optimize.least_squares (trf, bounds) and a forward-difference Jacobian whose evaluations
 are memoised, so a repeated point costs no simulation. Intervals come from the Jacobian at the
-solution, inflated by n / n_eff for autocorrelated residuals.
+solution, inflated by n / n_eff for autocorrelated residuals; for a residual of several channels
+(an accelerometer's three axes) each channel's own residual variance and n_eff enter (a
+sandwich covariance), since one pooled variance misstates the parameters one channel carries.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from typing import Any
 
 import numpy as np
 from scipy import optimize
+
+from sim.loop.residual import effective_samples
 
 Z95 = 1.959963984540054
 
@@ -37,9 +41,12 @@ def bounded_fit(
     n_eff_ratio: Callable[[np.ndarray], float],
     step: float | np.ndarray = 0.02,
     max_nfev: int = 6,
+    channels: int = 1,
 ) -> FitResult:
     """Minimise |fun(x)|^2 for low <= x <= high. `n_eff_ratio(residual)` gives n_eff / n;
-    `step` is the finite-difference step in unit coordinates, one for all or one per parameter."""
+    `step` is the finite-difference step in unit coordinates, one for all or one per parameter.
+    `channels` > 1: the residual interleaves that many channels (row-major (N, channels)
+    flattened), and the intervals come from channel_covariance."""
     span = high - low
     steps = np.broadcast_to(np.asarray(step, float), np.shape(low))
     memo: dict[tuple[float, ...], np.ndarray] = {}
@@ -71,13 +78,37 @@ def bounded_fit(
     ssr = float(np.dot(r, r))
     ratio = max(n_eff_ratio(r), 1.0 / n)
     try:
-        cov_u = np.linalg.inv(jac.T @ jac) * ssr / max(n - p, 1) / ratio
+        if channels > 1 and n % channels == 0:
+            cov_u = channel_covariance(jac, r, channels, p)
+        else:
+            cov_u = np.linalg.inv(jac.T @ jac) * ssr / max(n - p, 1) / ratio
         sd = np.sqrt(np.clip(np.diag(cov_u), 0.0, None)) * span
     except np.linalg.LinAlgError:
         sd = np.full(p, math.inf)
     values = low + u * span
     intervals = np.column_stack([values - Z95 * sd, values + Z95 * sd])
     return FitResult(values, intervals, r, len(memo), bool(res.success), str(res.message))
+
+
+def channel_covariance(jac: np.ndarray, r: np.ndarray, channels: int, p: int) -> np.ndarray:
+    """(J'J)^-1 [sum_c J_c' J_c s_c^2 / (n_eff,c / m)] (J'J)^-1: channel c's rows J_c, its
+    residual variance s_c^2 (on n - p degrees of freedom shared pro rata) and its own effective
+    sample ratio. With one variance pooled over an accelerometer's three axes, the lateral
+    channel (noise alone, weighted to ~1) was averaged with the weighted fore-aft and vertical
+    ones: a sensor's roll and yaw, which the lateral channel alone carries, had 95 % intervals
+    holding the truth in 47 of 60 noise draws and its pitch in 60 of 60 (session 13,
+    benchmarks/misalignment_noise.py)."""
+    n = len(r)
+    m = n // channels
+    res = r.reshape(m, channels)
+    bread = np.linalg.inv(jac.T @ jac)
+    meat = np.zeros((p, p))
+    for c in range(channels):
+        jc = jac[c::channels]
+        s2 = float(res[:, c] @ res[:, c]) / max(m - p / channels, 1.0)
+        ratio_c = max(effective_samples(res[:, c]) / m, 1.0 / m)
+        meat += (jc.T @ jc) * s2 / ratio_c
+    return bread @ meat @ bread
 
 
 def information_criterion(ssr: float, n: int, n_eff: float, k: int) -> float:

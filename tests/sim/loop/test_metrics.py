@@ -140,6 +140,36 @@ def test_bounded_fit_takes_a_step_per_parameter_fine_enough_for_a_ringing_freque
     assert abs(fits["coarse"].values[1] - 2.69) > 0.02  # the default step loses the minimum
 
 
+def test_the_per_channel_covariance_covers_a_parameter_a_noisy_channel_alone_carries():
+    """Two channels interleaved, as an accelerometer's axes are: `a` lives in a channel with
+    noise 1, `b` in one with noise 0.05. One pooled variance (0.5) makes `a`'s interval too
+    narrow by sqrt(2) (83 % coverage) and `b`'s ten times too wide; each channel's own variance
+    (channels=2) gives 95 % for both."""
+    t = np.linspace(0.0, 4.0, 300)
+    ua, ub = np.sin(2.1 * t), np.cos(0.7 * t) + 0.3 * t
+    truth = np.array([0.8, 1.5])
+    covered = {1: np.zeros(2), 2: np.zeros(2)}
+    draws = 200
+    for seed in range(draws):
+        rng = np.random.default_rng(seed)
+        noise = rng.normal(0, 1.0, len(t)), rng.normal(0, 0.05, len(t))
+        data = np.column_stack([truth[0] * ua + noise[0], truth[1] * ub + noise[1]])
+
+        def fun(x: np.ndarray, data: np.ndarray = data) -> np.ndarray:
+            return (np.column_stack([x[0] * ua, x[1] * ub]) - data).ravel()
+
+        for channels in (1, 2):
+            fit = fitting.bounded_fit(
+                fun, np.array([1.0, 1.0]), np.zeros(2), np.array([3.0, 3.0]), lambda r: 1.0,
+                step=1e-3, max_nfev=20, channels=channels,
+            )  # fmt: skip
+            inside = [lo <= v <= hi for v, (lo, hi) in zip(truth, fit.intervals, strict=True)]
+            covered[channels] += inside
+    assert covered[2][0] >= 0.91 * draws and covered[2][1] >= 0.91 * draws
+    assert covered[1][0] <= 0.89 * draws  # pooled: `a` under-covered
+    assert covered[1][1] == draws  # and `b` over-covered
+
+
 def test_bounded_fit_respects_bounds():
     fit = fitting.bounded_fit(
         lambda x: x - 5.0, np.array([0.5]), np.array([0.0]), np.array([1.0]), lambda r: 1.0
