@@ -96,8 +96,8 @@ def channel_covariance(jac: np.ndarray, r: np.ndarray, channels: int, p: int) ->
     sample ratio. With one variance pooled over an accelerometer's three axes, the lateral
     channel (noise alone, weighted to ~1) was averaged with the weighted fore-aft and vertical
     ones: a sensor's roll and yaw, which the lateral channel alone carries, had 95 % intervals
-    holding the truth in 47 of 60 noise draws and its pitch in 60 of 60 (session 13,
-    benchmarks/misalignment_noise.py)."""
+    holding the truth in 45 and 50 of 60 noise draws and its pitch in 60 of 60; per channel, 56,
+    58 and 53 (session 13, benchmarks/misalignment_noise.py)."""
     n = len(r)
     m = n // channels
     res = r.reshape(m, channels)
