@@ -413,16 +413,24 @@ def _heldout(problem: ResponseProblem, before: np.ndarray, after: np.ndarray) ->
 
 
 def recalibrate(
-    problem: ResponseProblem, effects: Effects, max_nfev: int = 6, step: float = 0.01
+    problem: ResponseProblem,
+    effects: Effects,
+    max_nfev: int = 6,
+    step: float = 0.01,
+    start_at: tuple[float, ...] | None = None,
 ) -> dict[str, Any]:
+    """Fit the RECALIBRATION factors, from `start_at` or else from the stiffness grid's best."""
     low = np.array([lo for _n, _p, lo, _hi in RECALIBRATION])
     high = np.array([hi for _n, _p, _lo, hi in RECALIBRATION])
 
     def fun(x: np.ndarray) -> np.ndarray:
         return problem.aligned_residual(tuple(float(v) for v in x), effects)
 
-    start = np.ones(len(low))
-    start[0] = _stiffness_start(problem, effects, low[0], high[0])
+    if start_at is not None:
+        start = np.array(start_at, float)
+    else:
+        start = np.ones(len(low))
+        start[0] = _stiffness_start(problem, effects, low[0], high[0])
     fit = fitting.bounded_fit(
         fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev, channels=3
     )
@@ -987,6 +995,15 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
     if not nominal_pred.success:
         raise RuntimeError(f"baseline simulation failed: {nominal_pred.message}")
     recal = recalibrate(problem, ())
+    if recal["factors"] != NOMINAL:
+        # the step correction, taken at the nominal model, is moved to the recalibrated one and
+        # the recalibration repeated from there, as the final fit does (7 % stiffness error,
+        # seed 4, session 13: stiffness-ratio factor 1.1123, 95 % 1.0994-1.1251, for a true
+        # 1.0984 with the nominal model's correction)
+        problem.correct_time_step(recal["factors"])
+        first_pass = recal
+        recal = recalibrate(problem, (), start_at=first_pass["factors"])
+        recal["first_pass"] = {k: first_pass[k] for k in ("parameters", "evaluations")}
     factors = recal["factors"]
     if factors != NOMINAL:  # the step error of the recalibrated model, from here on
         problem.correct_time_step(factors)

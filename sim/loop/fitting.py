@@ -4,8 +4,8 @@ Parameters are fitted in unit coordinates u in [0, 1] (value = low + u (high - l
 scipy.optimize.least_squares (trf, bounds) and a forward-difference Jacobian whose evaluations
 are memoised, so a repeated point costs no simulation. Intervals come from the Jacobian at the
 solution, inflated by n / n_eff for autocorrelated residuals; for a residual of several channels
-(an accelerometer's three axes) each channel's own residual variance and n_eff enter (a
-sandwich covariance), since one pooled variance misstates the parameters one channel carries.
+(an accelerometer's three axes) a heteroscedasticity-consistent sandwich with each channel's own
+n_eff, since one pooled variance misstates the parameters one channel carries.
 """
 
 from __future__ import annotations
@@ -91,24 +91,25 @@ def bounded_fit(
 
 
 def channel_covariance(jac: np.ndarray, r: np.ndarray, channels: int, p: int) -> np.ndarray:
-    """(J'J)^-1 [sum_c J_c' J_c s_c^2 / (n_eff,c / m)] (J'J)^-1: channel c's rows J_c, its
-    residual variance s_c^2 (on n - p degrees of freedom shared pro rata) and its own effective
-    sample ratio. With one variance pooled over an accelerometer's three axes, the lateral
-    channel (noise alone, weighted to ~1) was averaged with the weighted fore-aft and vertical
-    ones: a sensor's roll and yaw, which the lateral channel alone carries, had 95 % intervals
-    holding the truth in 45 and 50 of 60 noise draws and its pitch in 60 of 60; per channel, 56,
-    58 and 53 (session 13, benchmarks/misalignment_noise.py)."""
+    """(J'J)^-1 [sum_c (sum_i g_i g_i') / (n_eff,c / m)] (J'J)^-1 with g_i = J_i r_i over channel
+    c's rows i (a heteroscedasticity-consistent sandwich, HC1's n / (n - p) included), each
+    channel inflated by its own effective sample ratio. With one variance pooled over an
+    accelerometer's three axes, the lateral channel (noise alone, weighted to ~1) was averaged
+    with the weighted fore-aft and vertical ones: a sensor's roll and yaw, which the lateral
+    channel alone carries, had 95 % intervals holding the truth in 45 and 50 of 60 noise draws
+    and its pitch in 60 of 60. A variance per channel gave 56, 58 and 53: the timing jitter's
+    noise is proportional to the signal's slope, largest where the pitch's regressors are, which
+    only the per-sample weighting captures (session 13, benchmarks/misalignment_noise.py)."""
     n = len(r)
     m = n // channels
     res = r.reshape(m, channels)
     bread = np.linalg.inv(jac.T @ jac)
     meat = np.zeros((p, p))
     for c in range(channels):
-        jc = jac[c::channels]
-        s2 = float(res[:, c] @ res[:, c]) / max(m - p / channels, 1.0)
+        scores = jac[c::channels] * res[:, c : c + 1]
         ratio_c = max(effective_samples(res[:, c]) / m, 1.0 / m)
-        meat += (jc.T @ jc) * s2 / ratio_c
-    return bread @ meat @ bread
+        meat += (scores.T @ scores) / ratio_c
+    return bread @ meat @ bread * n / max(n - p, 1)
 
 
 def information_criterion(ssr: float, n: int, n_eff: float, k: int) -> float:

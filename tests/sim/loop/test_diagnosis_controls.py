@@ -36,9 +36,12 @@ def test_a_stiffness_error_is_not_blamed_on_missing_physics(tmp: Path):
         "wheel_damping_factor",
     }
     # the error is recovered: until session 8 the 1 ms model's step error, and the sensor's
-    # filter modelled as zero-phase, outweighed the pitch channel's preference for the truth
+    # filter modelled as zero-phase, outweighed the pitch channel's preference for the truth;
+    # until session 13 the step correction stayed at the nominal model for the recalibration
+    # (1.1123 for 1.0984 once the generator ran at 1/16 ms; repeated from its point, 1.0989)
     true_factor = truth["parameter_factors"]["stiffness_ratio"]
-    assert recal["parameters"]["stiffness_ratio_factor"] == pytest.approx(true_factor, rel=0.01)
+    assert recal["parameters"]["stiffness_ratio_factor"] == pytest.approx(true_factor, rel=0.005)
+    assert "first_pass" in recal
 
 
 def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):
