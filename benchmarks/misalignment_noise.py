@@ -9,10 +9,11 @@ the seed's true angles, the three angles are fitted (fitting.bounded_fit, as the
 them, bias as a closed-form nuisance), and the 95 % intervals are judged against the truth, once
 with one residual variance pooled over the three axes (channels=1) and once per axis
 (channels=3, fitting.channel_covariance). Prints, per angle, the z-score's spread and how many
-intervals hold the truth. Session 13, seed 1, 60 draws (329 s): pooled, pitch / roll / yaw z sd
-0.61 / 1.71 / 1.59, inside 60 / 45 / 50; per axis 1.22 / 1.07 / 1.00, inside 53 / 56 / 58. The
-pitch's remaining excess is the timing jitter's (noise proportional to the signal's slope, where
-the pitch's regressors are large), which no per-axis variance captures.
+intervals hold the truth. Session 13, seed 1, 60 draws: pooled, pitch / roll / yaw z sd
+0.61 / 1.71 / 1.59, inside 60 / 45 / 50; per axis (heteroscedasticity-consistent) 1.09 / 1.18 /
+1.05, inside 56 / 55 / 58. A plain variance per axis had given 1.22 / 1.07 / 1.00 and 53 / 56 /
+58: the timing jitter's noise is proportional to the signal's slope, largest where the pitch's
+regressors are.
 """
 
 from __future__ import annotations

@@ -97,9 +97,10 @@ def channel_covariance(jac: np.ndarray, r: np.ndarray, channels: int, p: int) ->
     accelerometer's three axes, the lateral channel (noise alone, weighted to ~1) was averaged
     with the weighted fore-aft and vertical ones: a sensor's roll and yaw, which the lateral
     channel alone carries, had 95 % intervals holding the truth in 45 and 50 of 60 noise draws
-    and its pitch in 60 of 60. A variance per channel gave 56, 58 and 53: the timing jitter's
-    noise is proportional to the signal's slope, largest where the pitch's regressors are, which
-    only the per-sample weighting captures (session 13, benchmarks/misalignment_noise.py)."""
+    and its pitch in 60 of 60. A plain variance per channel gave 56, 58 and 53: the timing
+    jitter's noise is proportional to the signal's slope, largest where the pitch's regressors
+    are, which the per-sample scores take; with them 55, 58 and 56 (session 13,
+    benchmarks/misalignment_noise.py)."""
     n = len(r)
     m = n // channels
     res = r.reshape(m, channels)
