@@ -170,6 +170,34 @@ def test_the_per_channel_covariance_covers_a_parameter_a_noisy_channel_alone_car
     assert covered[1][1] == draws  # and `b` over-covered
 
 
+def test_the_per_channel_covariance_takes_noise_that_grows_with_the_signal():
+    """Noise proportional to the regressor (as timing jitter's is to the signal's slope) makes
+    the parameter's variance sum u_i^2 s_i^2 / (sum u_i^2)^2, larger than a residual variance
+    says (its intervals: 105 of 200 hold the truth); the per-sample scores J_i r_i of
+    fitting.channel_covariance take it (190 of 200)."""
+    t = np.linspace(0.0, 4.0, 400)
+    u = np.exp(-1.5 * t) * np.sin(9.0 * t)
+    covered = {1: 0, 2: 0}
+    draws = 200
+    for seed in range(draws):
+        rng = np.random.default_rng(seed)
+        first = 0.7 * u + rng.normal(0, 1.0, len(t)) * (0.02 + 0.5 * np.abs(u))
+        second = rng.normal(0, 0.1, len(t))
+        data = np.column_stack([first, second])
+
+        def fun(x: np.ndarray, data: np.ndarray = data) -> np.ndarray:
+            return (np.column_stack([x[0] * u, np.full_like(u, x[1])]) - data).ravel()
+
+        for channels in (1, 2):
+            fit = fitting.bounded_fit(
+                fun, np.array([1.0, 0.5]), np.zeros(2), np.array([2.0, 1.0]), lambda r: 1.0,
+                step=1e-3, max_nfev=20, channels=channels,
+            )  # fmt: skip
+            covered[channels] += bool(fit.intervals[0][0] <= 0.7 <= fit.intervals[0][1])
+    assert covered[2] >= 0.91 * draws
+    assert covered[1] <= 0.85 * draws
+
+
 def test_bounded_fit_respects_bounds():
     fit = fitting.bounded_fit(
         lambda x: x - 5.0, np.array([0.5]), np.array([0.0]), np.array([1.0]), lambda r: 1.0
