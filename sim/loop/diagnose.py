@@ -308,6 +308,11 @@ class ResponseProblem:
                 )
         return self._numerical[key]
 
+    def fine_time_steps_s(self, divisor: int) -> list[float]:
+        """The steps a correction with finest step dt / `divisor` is extrapolated from."""
+        dt = self.cache.dt
+        return [dt / 2] if divisor == 2 else [dt / (divisor // 2), dt / divisor]
+
     def step_correction(self, recal: tuple[float, ...], effects: Effects = ()) -> np.ndarray:
         """Step-free response minus the model at the fit's step, extrapolated (first order,
         STEP_EXTRAPOLATION) from the two finest steps: g0 = g_f + (F - 1) (g_f - g_p) for the
@@ -334,9 +339,7 @@ class ResponseProblem:
             else {
                 "recalibration_factors": list(recal),
                 "effects": [list(e) for e in effects],
-                "fine_time_steps_s": [
-                    self.cache.dt / d for d in (2, 4, 8, 16) if d <= self.step_divisor
-                ][-2:],
+                "fine_time_steps_s": self.fine_time_steps_s(self.step_divisor),
             }
         )
 
@@ -1229,10 +1232,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                 "settle_ke_tol_j": problem.cache.settle_ke_tol_j,
                 "time_step_correction": {  # to the step-free response (step_correction)
                     "fine_time_step_s": problem.cache.dt / 2,
-                    "final_fine_time_steps_s": [
-                        problem.cache.dt / (FINAL_STEP_DIVISOR // 2),
-                        problem.cache.dt / FINAL_STEP_DIVISOR,
-                    ],
+                    "final_fine_time_steps_s": problem.fine_time_steps_s(FINAL_STEP_DIVISOR),
                     "extrapolation": STEP_EXTRAPOLATION,
                     "at": problem.correction_at,
                 },
