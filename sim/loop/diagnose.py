@@ -93,7 +93,8 @@ NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nomina
 JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
 EFFECT_STEP = 0.02  # an effect's own fit's step, unit coordinates
 STEP_PASSES = 2  # final fits, each after moving the step correction to the last fit's point
-NUISANCE = 3  # per-channel sensor bias
+AXES = 3  # the accelerometer's sensor axes, one channel each (x, y, z)
+NUISANCE = AXES  # one sensor bias per channel
 STIFFNESS_GRID = (0.85, 0.92, 1.0, 1.08, 1.16)  # coarse start of the stiffness recalibration
 
 Effects = tuple[tuple[str, tuple[float, ...]], ...]
@@ -260,7 +261,7 @@ class ResponseProblem:
 
     def _on_grid(self, t_model: np.ndarray, accel: np.ndarray, shift: float) -> np.ndarray:
         tq = np.clip(self.t + shift, t_model[0], t_model[-1])
-        grid = np.column_stack([np.interp(tq, t_model, accel[:, i]) for i in range(3)])
+        grid = np.column_stack([np.interp(tq, t_model, accel[:, i]) for i in range(AXES)])
         return lowpass(grid, self.fs)
 
     def align(self, recal: tuple[float, ...], effects: Effects) -> float:
@@ -303,7 +304,9 @@ class ResponseProblem:
             else:
                 filtered = _anti_aliased(out, self.sensor_filter)
                 self._numerical[key] = (
-                    np.column_stack([np.interp(t_model, out.t_s, filtered[:, i]) for i in range(3)])
+                    np.column_stack(
+                        [np.interp(t_model, out.t_s, filtered[:, i]) for i in range(AXES)]
+                    )
                     - coarse
                 )
         return self._numerical[key]
@@ -380,15 +383,15 @@ class ResponseProblem:
         return np.mean((self.meas - pred)[self.fit_mask], axis=0)
 
     def residual_matrix(self, pred: np.ndarray) -> np.ndarray:
-        """Weighted residual (N, 3) with the per-channel bias (fitted on the fit blocks) removed."""
+        """Weighted residual (N, AXES), the per-channel bias (fitted on the fit blocks) removed."""
         return (self.meas - pred - self.bias(pred)) * self.weights
 
     def residual(self, pred: np.ndarray, mask: np.ndarray) -> np.ndarray:
         return self.residual_matrix(pred)[mask].ravel()
 
     def n_eff_ratio(self, r_flat: np.ndarray) -> float:
-        r = r_flat.reshape(-1, 3)
-        return float(np.mean([effective_samples(r[:, i]) / len(r) for i in range(3)]))
+        r = r_flat.reshape(-1, AXES)
+        return float(np.mean([effective_samples(r[:, i]) / len(r) for i in range(AXES)]))
 
     def error(self, pred: np.ndarray, mask: np.ndarray) -> float:
         """Band NRMSE over the three channels: sqrt(sum residual^2 / sum measured^2), 0.2-20 Hz."""
@@ -435,7 +438,7 @@ def recalibrate(
         start = np.ones(len(low))
         start[0] = _stiffness_start(problem, effects, low[0], high[0])
     fit = fitting.bounded_fit(
-        fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev, channels=3
+        fun, start, low, high, problem.n_eff_ratio, step=step, max_nfev=max_nfev, channels=AXES
     )
     names = [n for n, _p, _lo, _hi in RECALIBRATION]
     return {
@@ -805,7 +808,7 @@ def joint_fit(
             [JOINT_STEP] * nrec + [v for pl in plists for v in unit_steps(pl, JOINT_STEP)]
         ),
         max_nfev=max_nfev,
-        channels=3,  # each axis's own variance and n_eff (fitting.channel_covariance)
+        channels=AXES,  # each axis's own variance and n_eff (fitting.channel_covariance)
     )
     new_factors, new_effects = unpack(fit.values)
     params, intervals, i = [], [], nrec
@@ -954,14 +957,15 @@ def _excludes_null(plist: tuple[Parameter, ...], intervals: dict[str, Any]) -> b
     )
 
 
+def reported_excludes_null(c: Candidate) -> bool:
+    """Rule (c) on the interval the report states for the candidate (form-widened if widened)."""
+    return _excludes_null(LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals)
+
+
 def doubtful_effects(selected: list[Candidate]) -> list[int]:
     """The selected effects (indices) whose reported, form-widened interval no longer excludes
     the null value: rule (c) read on what the report states (since session 11)."""
-    return [
-        i
-        for i, c in enumerate(selected)
-        if not _excludes_null(LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals)
-    ]
+    return [i for i, c in enumerate(selected) if not reported_excludes_null(c)]
 
 
 def _refit_without(
@@ -1220,9 +1224,7 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                         "intervals_statistical": c.intervals_statistical,
                         "form_intervals": c.form_intervals,
                         "intervals": c.intervals,
-                        "interval_excludes_null": _excludes_null(
-                            LIBRARY[c.effect].parameters_for("accelerometer"), c.intervals
-                        ),
+                        "interval_excludes_null": reported_excludes_null(c),
                         "dropped": c in dropped,
                     }
                     for c in [*selected, *dropped]
