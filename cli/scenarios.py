@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -103,6 +104,39 @@ def register(app: typer.Typer) -> None:
         console.print(f"criterion: {result['criterion']}")
         if not result["success"]:
             console.print(f"[red]{result['message']}[/red]")
+
+    @app.command()
+    def lanyard(
+        drop_height: Annotated[
+            float, typer.Option(help="free fall before the lanyard bites, m (0.1..6)")
+        ] = 1.83,
+        absorber_force: Annotated[
+            float | None,
+            typer.Option(
+                help="tear-web absorber's deployment force, N (1000..20000; ANSI Z359.13 "
+                "averages at most 4000); omit for the elastic lanyard of the shipped histories"
+            ),
+        ] = None,
+        mass: Annotated[float, typer.Option(help="falling mass, kg (40..150)")] = 77.0,
+        out: Annotated[Path | None, typer.Option(help="write the CSV here, not stdout")] = None,
+    ) -> None:
+        """Write a fall-arrest force history (CSV time_s,force_N) for `threshold fall-arrest
+        --force-csv`: a manikin's fall arrested by the calibrated webbing, with or without an
+        energy absorber."""
+        from sim.scenarios import lanyard as model
+
+        try:
+            deploy = math.inf if absorber_force is None else absorber_force
+            text = model.arrest_csv(model.arrest(drop_height, deploy, mass))
+            if out is None:
+                sys.stdout.write(text)
+            else:
+                out.write_text(text)
+        except InputError as err:
+            names = {"drop_height_m": "drop-height", "mass_kg": "mass"}
+            _fail(InputError(names.get(err.field, "absorber-force"), err.value, err.allowed))
+        except OSError as err:
+            _fail(err)
 
     @app.command()
     def reproduce(

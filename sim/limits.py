@@ -51,6 +51,11 @@ TIME_STEP_S = Range(2.5e-4, 2.0e-3, "s")  # what a user may ask for (scenarios, 
 # generator runs at 1/16 ms, docs/loop.md), too slow for a sweep a user would queue
 MODEL_TIME_STEP_S = Range(3.125e-5, 2.0e-3, "s")
 DROP_HEIGHT_M = (1.83, 3.35)
+# a lanyard history rebuilt for any drop (`scissorlift lanyard`): free fall before the lanyard
+# bites, the falling mass, and a tear-web absorber's deployment force
+LANYARD_DROP_M = Range(0.1, 6.0, "m")
+MANIKIN_MASS = Range(40.0, 150.0, "kg")
+ABSORBER_FORCE_N = Range(1.0e3, 2.0e4, "N")
 RATIOS_PER_SWEEP = Range(1, 60)
 SWEEPS_PER_BATCH = Range(1, 50)
 SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
