@@ -1209,7 +1209,10 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
             },
             "metrics": {
                 "channels": current_metrics,
-                "unexplained_residual_remaining": bool(unexplained_after and bool(selected)),
+                # what is left after the diagnosis, with or without an effect added: an effect
+                # outside the library leaves it true (until session 15 it was false whenever
+                # nothing was selected, which read as "explained")
+                "unexplained_residual_remaining": bool(unexplained_after),
                 "recalibration_factors": dict(
                     zip([n for n, *_r in RECALIBRATION], factors, strict=True)
                 ),

@@ -22,6 +22,7 @@ def test_no_effect_is_invented_in_clean_data(tmp: Path):
     report, _truth = diagnose_synthetic(tmp, "none", 3)
     assert report["selected"] == []
     assert report["verdict"] == "no_missing_effect"
+    assert report["after"]["metrics"]["unexplained_residual_remaining"] is False
 
 
 def test_a_stiffness_error_is_not_blamed_on_missing_physics(tmp: Path):
@@ -48,3 +49,4 @@ def test_an_effect_outside_the_library_is_unexplained_never_misnamed(tmp: Path):
     report, _truth = diagnose_synthetic(tmp, "time_delay", 5)
     assert report["selected"] == []
     assert report["verdict"] == "unexplained_residual"
+    assert report["after"]["metrics"]["unexplained_residual_remaining"] is True
