@@ -8,6 +8,13 @@ history holds its last value (a hanging worker keeps pulling; dropping to zero w
 rail with an impulse that never happened). Rear-wheel lift is the
 clearance between each rear wheel's lowest point and the road, averaged over the two rear wheels
 (the load is symmetric). Tip-over criterion: the CG passes over the front wheels' ground line.
+
+The model steps at the scenario's time step / STEP_DIVISOR. A shipped pulse outweighs the unloaded
+lift: at SR 10 all four wheels leave the road for a moment and outer frame 1's rollers strike
+their hold-down across the 2 mm play, a train of impacts a fixed step resolves only to first
+order. At 1 ms the rear-wheel lift moved 1.2-4 % when the step halved (SR 1 and 10; issue 3 allows
+1 %), at 1/8 ms at most 0.9 % (session 15, benchmarks/time_step_halving.py). The other four
+scenarios move far less than their allowance at 1 ms and keep it.
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from sim.scenarios.common import (
 )
 
 AFTER_PULSE_S = 3.0
+STEP_DIVISOR = 8  # the model's step is the scenario's time step / 8 (docstring)
 OUTPUT_RATE_HZ = 200.0
 CRITERION = "outcome: greatest rear-wheel lift; tipped if the CG passes over the front wheels' line"
 
@@ -54,7 +62,8 @@ def run(options: Options) -> ThresholdResult:
     times, forces = rows[:, 0] - rows[0, 0], rows[:, 1]
     g = params.geometry
     x, y, above = force_point(params)
-    model = settled_lift(params, options.platform_height_m, options.time_step_s)
+    model_dt = options.time_step_s / STEP_DIVISOR
+    model = settled_lift(params, options.platform_height_m, model_dt)
     model.external_loads.append(
         ExternalLoad(
             model.platform_point_local(x, y, above),
@@ -108,9 +117,14 @@ def run(options: Options) -> ThresholdResult:
             "force_source": source,
             "peak_force_N": float(forces.max()),
             "force_point_m": [x, y, above],
+            "model_time_step_s": model_dt,
         },
         provenance=scenario_provenance(
-            params, options, scenario="fall-arrest", force_source=source
+            params,
+            options,
+            scenario="fall-arrest",
+            force_source=source,
+            model_time_step_s=model_dt,
         ),
         timeseries=timeseries,
     )

@@ -193,7 +193,7 @@ RATIOS = (0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
             3.35,
             marks=pytest.mark.xfail(
                 strict=True,
-                reason="ours 64.7 / 70.4 mm at SR 0.2 / 0.5: the 80 ms lanyard pulse rings the "
+                reason="ours 64.2 / 68.9 mm at SR 0.2 / 0.5: the 80 ms lanyard pulse rings the "
                 "lift's vertical mode (docs/model.md, fall arrest)",
             ),
         ),
@@ -211,6 +211,16 @@ def test_fall_arrest_higher_drop_lifts_more_at_every_ratio_and_nothing_tips() ->
     high = [threshold("fall-arrest", r, drop_height_m=3.35) for r in RATIOS]
     assert not any(r["details"]["tipped"] for r in low + high)
     assert all(h["threshold"] > lo["threshold"] for h, lo in zip(high, low, strict=True))
+
+
+@pytest.mark.parametrize("drop_height_m", [1.83, 3.35])
+def test_fall_arrest_lift_converges_when_the_time_step_halves(drop_height_m: float) -> None:
+    """Issue 3 done-when 4 for the fall arrest (no search, no resolution: 1 %), at SR 10, where
+    the lift bounces and outer frame 1's rollers strike their hold-down (1/8 of the step)."""
+    full = threshold("fall-arrest", 10.0, drop_height_m=drop_height_m)
+    half = threshold("fall-arrest", 10.0, drop_height_m=drop_height_m, time_step_s=5e-4)
+    assert full["details"]["model_time_step_s"] == pytest.approx(1e-3 / 8)
+    assert abs(half["threshold"] - full["threshold"]) < 0.01 * full["threshold"]
 
 
 def test_fall_arrest_accepts_a_user_force_csv() -> None:
