@@ -29,6 +29,7 @@ THESIS = {
 TOLERANCE = {"tilt": 0.03, "lateral": 0.05, "curb": 0.05, "pothole": 0.07}
 
 
+RATIOS = (0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 _RESULTS: dict[str, dict] = {}
 
 
@@ -165,10 +166,15 @@ def test_curb_dynamic_threshold_is_above_the_energy_method() -> None:
 
 
 # --------------------------------------------------------------------------- pothole
-def test_pothole_device_height_rises_with_stiffness() -> None:
-    soft = threshold("pothole", 0.2, resolution="coarse")["threshold"]
-    stiff = threshold("pothole", 10.0, resolution="coarse")["threshold"]
-    assert soft < stiff
+@pytest.mark.parametrize("scenario", ["lateral", "pothole"])
+def test_lateral_and_pothole_rise_with_stiffness_and_flatten_above_two(scenario: str) -> None:
+    """Issue 3 done-when 2 over the six ratios: rising at every step, and the rise from SR 2 to
+    10 less than half the rise from 0.2 to 2 (lateral 13 against 116 N, pothole 0.6 against
+    4.9 mm)."""
+    values = dict(zip(RATIOS, (threshold(scenario, r)["threshold"] for r in RATIOS), strict=True))
+    rising = list(values.values())
+    assert all(a < b for a, b in zip(rising[:-1], rising[1:], strict=True)), values
+    assert values[10.0] - values[2.0] < 0.5 * (values[2.0] - values[0.2]), values
 
 
 # --------------------------------------------------------------------------- fall arrest
@@ -180,9 +186,6 @@ def test_fall_arrest_lifts_the_rear_wheels_more_for_the_higher_drop_without_tipp
     series = high["timeseries"]
     force = np.array(series["data"])[:, series["columns"].index("input_force_N")]
     assert force.max() == pytest.approx(high["details"]["peak_force_N"], rel=0.05)
-
-
-RATIOS = (0.2, 0.5, 1.0, 2.0, 5.0, 10.0)
 
 
 @pytest.mark.parametrize(
