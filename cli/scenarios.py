@@ -133,8 +133,12 @@ def register(app: typer.Typer) -> None:
             else:
                 out.write_text(text)
         except InputError as err:
-            names = {"drop_height_m": "drop-height", "mass_kg": "mass"}
-            _fail(InputError(names.get(err.field, "absorber-force"), err.value, err.allowed))
+            option = {
+                "drop_height_m": "drop-height",
+                "mass_kg": "mass",
+                "absorber_force_N": "absorber-force",
+            }.get(err.field, err.field)
+            _fail(InputError(option, err.value, err.allowed))
         except OSError as err:
             _fail(err)
 

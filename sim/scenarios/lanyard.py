@@ -17,7 +17,7 @@ rises ~10% of the drop); the lift's rail is treated as a fixed
 anchor (it moves millimetres while the manikin moves metres).
 
 An energy-absorbing lanyard (the thesis's tests used them, 3.2) is the same webbing in series with
-a tear-web absorber (`energy_absorbing_history`): while the webbing's force would exceed the
+a tear-web absorber (`arrest`): while the webbing's force would exceed the
 absorber's deployment force and the manikin still moves down, the absorber tears and the force is
 the deployment force; once the manikin turns, the tear stays and the webbing carries the rebound.
 ANSI Z359.13 holds a personal absorber's average arrest force to 4.0 kN (900 lbf) and its
@@ -57,19 +57,11 @@ GRAVITY = 9.81
 # ANSI Z359.13-2009, personal energy absorbers: deployment at most 1.2 m (48 in), average arrest
 # force at most 4.0 kN (900 lbf) for a 6 ft free fall
 MAX_TEAR_M = 1.2
-ANSI_AVERAGE_ARREST_FORCE_N = 4.0e3
 
 
-def _simulate(
-    stiffness: float,
-    drop_m: float,
-    duration_s: float = DURATION_S,
-    deploy_force_n: float = math.inf,
-    mass_kg: float = MANIKIN_MASS_KG,
-) -> np.ndarray:
-    """Rows (t_s, force_N), t = 0 when the lanyard goes taut. With a finite `deploy_force_n`
-    the webbing is in series with a tear-web absorber that yields at that force."""
-    return _arrest(stiffness, drop_m, duration_s, deploy_force_n, mass_kg)[0]
+def _simulate(stiffness: float, drop_m: float, duration_s: float = DURATION_S) -> np.ndarray:
+    """Rows (t_s, force_N) of the elastic lanyard, t = 0 when it goes taut."""
+    return _arrest(stiffness, drop_m, duration_s, math.inf, MANIKIN_MASS_KG)[0]
 
 
 def _arrest(
@@ -161,8 +153,8 @@ def arrest(
 ) -> Arrest:
     """The lanyard force of a manikin of `mass_kg` falling `drop_m` freely before its lanyard
     goes taut, with a tear-web absorber deploying at `deploy_force_n` (inf: none). Inputs are
-    checked against sim.limits (a deployment force at or below the weight would never stop
-    the fall)."""
+    checked against sim.limits, and the deployment force must exceed 1.2 times the weight (at
+    the weight the absorber would never stop the fall; near it, only after metres of tear)."""
     LANYARD_DROP_M.check("drop_height_m", drop_m)
     MANIKIN_MASS.check("mass_kg", mass_kg)
     if not math.isinf(deploy_force_n):
