@@ -68,6 +68,13 @@ def register(app: typer.Typer) -> None:
         force_csv: Annotated[
             Path | None, typer.Option(help="fall arrest: your force history, CSV time_s,force_N")
         ] = None,
+        absorber_force: Annotated[
+            float | None,
+            typer.Option(
+                help="fall arrest: the drop arrested through an energy absorber deploying at "
+                "this force, N (1000..20000)"
+            ),
+        ] = None,
         as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
     ) -> None:
         """One scenario's tip-over threshold at one stiffness ratio, beside the ISO 16368 value."""
@@ -82,6 +89,8 @@ def register(app: typer.Typer) -> None:
                 options["drop_height_m"] = drop_height
             if force_csv is not None:
                 options["force_csv"] = force_csv.read_text()
+            if absorber_force is not None:
+                options["absorber_force_n"] = absorber_force
             result = _job(scenario, ratio, options)
         except (InputError, OSError) as err:
             _fail(err)

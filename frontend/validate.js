@@ -75,6 +75,7 @@ const OPTION_TYPES = {
   resolution: "choice",
   speed_m_per_s: "range",
   drop_height_m: "range",
+  absorber_force_n: "range",
   duration_s: "range",
   force_csv: "text",
 };
@@ -149,11 +150,15 @@ export function validateSweep(body, limits, prefix = "") {
     whole(`kind=response needs test (one of ${limits.response_tests.join(", ")}) and no scenario`);
   } else {
     const given = (name) => options[name] !== undefined && options[name] !== null;
-    for (const name of ["drop_height_m", "force_csv"]) {
+    for (const name of ["drop_height_m", "force_csv", "absorber_force_n"]) {
       if (given(name) && body.scenario !== "fall-arrest") {
         whole(`options.${name} applies only to scenario fall-arrest`);
         return errors;
       }
+    }
+    if (given("absorber_force_n") && given("force_csv")) {
+      whole("options.absorber_force_n builds the force history, so not with options.force_csv");
+      return errors;
     }
     if (given("speed_m_per_s") && kind === "threshold" && body.scenario !== "pothole") {
       whole("options.speed_m_per_s applies only to scenario pothole (the curb threshold is a speed) and to kind=response");

@@ -29,8 +29,9 @@ MAX_OVERLAID_SWEEPS = 8
 PLOTLY_JS = FilePath(plotly.__file__).parent / "package_data" / "plotly.min.js"
 RESOLUTIONS = ["coarse", "normal", "fine"]
 # Where each option is read: the threshold scenarios and response tests whose simulations use it.
-# The form offers an option only there. SweepIn refuses drop_height_m, force_csv, speed_m_per_s
-# and duration_s elsewhere; sim.scenarios refuses an option a scenario does not use.
+# The form offers an option only there. SweepIn refuses drop_height_m, force_csv,
+# absorber_force_n, speed_m_per_s and duration_s elsewhere; sim.scenarios refuses an option a
+# scenario does not use.
 ALL_SCENARIOS = list(limits.SCENARIOS)
 ALL_TESTS = list(limits.RESPONSE_TESTS)
 OPTION_SCOPES: dict[str, dict[str, list[str]]] = {
@@ -41,6 +42,7 @@ OPTION_SCOPES: dict[str, dict[str, list[str]]] = {
     "speed_m_per_s": {"threshold": ["pothole"], "response": ALL_TESTS},
     "drop_height_m": {"threshold": ["fall-arrest"], "response": []},
     "force_csv": {"threshold": ["fall-arrest"], "response": []},
+    "absorber_force_n": {"threshold": ["fall-arrest"], "response": []},
     "duration_s": {"threshold": [], "response": ALL_TESTS},
 }
 

@@ -43,6 +43,7 @@ FIELD_RANGES: dict[str, limits.Range] = {
     "speed_m_per_s": limits.SPEED_M_PER_S,
     "time_step_s": limits.TIME_STEP_S,
     "drop_height_m": DROP_HEIGHT_M,
+    "absorber_force_n": limits.ABSORBER_FORCE_N,
     "duration_s": RESPONSE_DURATION_S,
 }
 COUNT_RANGES: dict[str, limits.Range] = {
@@ -68,6 +69,10 @@ class SweepOptions(BaseModel):
     )
     speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
     drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")
+    absorber_force_n: float | None = _bounded(
+        limits.ABSORBER_FORCE_N,
+        "fall-arrest lanyard's energy absorber, its deployment force (omit: the elastic lanyard)",
+    )
     duration_s: float | None = _bounded(RESPONSE_DURATION_S, "simulated time of a response run")
     force_csv: str | None = Field(
         default=None,
@@ -110,9 +115,13 @@ class SweepIn(BaseModel):
             tests = ", ".join(limits.RESPONSE_TESTS)
             raise ValueError(f"kind=response needs test (one of {tests}) and no scenario")
         is_fall_arrest = self.scenario == "fall-arrest"
-        for name in ("drop_height_m", "force_csv"):
+        for name in ("drop_height_m", "force_csv", "absorber_force_n"):
             if getattr(self.options, name) is not None and not is_fall_arrest:
                 raise ValueError(f"options.{name} applies only to scenario fall-arrest")
+        if self.options.absorber_force_n is not None and self.options.force_csv is not None:
+            raise ValueError(
+                "options.absorber_force_n builds the force history, so not with options.force_csv"
+            )
         speed = self.options.speed_m_per_s
         if speed is not None and self.kind == "threshold" and self.scenario != "pothole":
             raise ValueError(

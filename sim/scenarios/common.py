@@ -16,7 +16,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from sim.assembly import SETTLE_DAMPING, set_damping, settle
-from sim.limits import PLATFORM_HEIGHT_M, STIFFNESS_RATIO, TIME_STEP_S, InputError, Range
+from sim.limits import (
+    ABSORBER_FORCE_N,
+    PLATFORM_HEIGHT_M,
+    STIFFNESS_RATIO,
+    TIME_STEP_S,
+    InputError,
+    Range,
+)
 from sim.model import LiftModel, Vec
 from sim.params import LiftParams
 from sim.provenance import provenance
@@ -81,7 +88,7 @@ SCENARIO_OPTIONS: dict[str, dict[str, Range | None]] = {
         "pothole_size_m": Range(0.3, 1.5, "m"),
         "speed_m_per_s": Range(0.05, 2.5, "m/s"),
     },
-    "fall-arrest": {"drop_height_m": None, "force_csv": None},
+    "fall-arrest": {"drop_height_m": None, "force_csv": None, "absorber_force_n": ABSORBER_FORCE_N},
 }
 DEFAULT_LOADS = {"tilt": True, "lateral": True, "curb": True, "pothole": True, "fall-arrest": False}
 

@@ -26,6 +26,7 @@ import numpy as np
 from sim import analysis, iso16368
 from sim.assembly import settled_lift
 from sim.force_history import parse_force_csv
+from sim.limits import DROP_HEIGHT_M, InputError
 from sim.model import ExternalLoad, Record
 from sim.scenarios import lanyard
 from sim.scenarios.common import (
@@ -48,11 +49,24 @@ def force_point(params: object) -> tuple[float, float, float]:
 
 
 def history(options: Options) -> tuple[np.ndarray, str]:
+    """The force history: a user's CSV, the shipped elastic lanyard of the drop, or, given
+    `absorber_force_n`, the same drop arrested through an energy absorber deploying at it."""
     text = options.extra.get("force_csv")
+    absorber = options.extra.get("absorber_force_n")
+    if text and absorber is not None:
+        raise InputError("absorber_force_n", absorber, "not together with force_csv")
     if text:
         return parse_force_csv(str(text)), "user CSV"
     drop = float(options.extra.get("drop_height_m", 1.83))
-    return lanyard.shipped_history(drop), f"rebuilt {drop} m drop (sim.scenarios.lanyard)"
+    if absorber is None:
+        return lanyard.shipped_history(drop), f"rebuilt {drop} m drop (sim.scenarios.lanyard)"
+    if drop not in DROP_HEIGHT_M:
+        raise InputError("drop_height_m", drop, "one of " + ", ".join(map(str, DROP_HEIGHT_M)))
+    a = lanyard.arrest(drop, float(absorber))
+    return a.rows, (
+        f"rebuilt {drop} m drop, energy absorber deploying at {float(absorber):.0f} N, "
+        f"torn {a.torn_m:.3f} m (sim.scenarios.lanyard.arrest)"
+    )
 
 
 def run(options: Options) -> ThresholdResult:

@@ -121,6 +121,15 @@ def test_cancel_and_delete(client: TestClient):
             "options.drop_height_m",
             "1.83..3.35 m",
         ),
+        (
+            {
+                "scenario": "fall-arrest",
+                "stiffness_ratios": [1],
+                "options": {"absorber_force_n": 1},
+            },
+            "options.absorber_force_n",
+            "1000..20000 N",
+        ),
         ({**TILT, "scenario": "flip"}, "scenario", "'tilt'"),
         ({"sweeps": []}, "sweeps", "1..50"),
     ],
@@ -147,6 +156,13 @@ def test_force_history_and_options_belong_to_their_scenario(client: TestClient):
     assert detail[0]["field"] == "options.force_csv" and "time_s must increase" in detail[0]["msg"]
     wrong = client.post("/api/sweeps", json={**TILT, "options": {"drop_height_m": 2.0}})
     assert wrong.status_code == 422 and "fall-arrest" in wrong.json()["detail"][0]["msg"]
+    absorber = {**fall, "options": {"drop_height_m": 3.35, "absorber_force_n": 4000}}
+    assert client.post("/api/sweeps", json=absorber).status_code == 201
+    both = {**fall, "options": {**fall["options"], "absorber_force_n": 4000}}
+    detail = client.post("/api/sweeps", json=both).json()["detail"]
+    assert "absorber_force_n" in detail[0]["msg"] and "force_csv" in detail[0]["msg"]
+    on_tilt = client.post("/api/sweeps", json={**TILT, "options": {"absorber_force_n": 4000}})
+    assert on_tilt.status_code == 422 and "fall-arrest" in on_tilt.json()["detail"][0]["msg"]
     curb = {"scenario": "curb", "stiffness_ratios": [1], "options": {"speed_m_per_s": 1.0}}
     speed = client.post("/api/sweeps", json=curb)
     assert speed.status_code == 422 and "pothole" in speed.json()["detail"][0]["msg"]

@@ -146,6 +146,13 @@ BAD_SWEEPS = [
     {"kind": "response", "stiffness_ratios": [1], "options": {}},
     {"kind": "response", "test": "curb", "scenario": "tilt", "stiffness_ratios": [1]},
     {"kind": "response", "test": "kerb", "stiffness_ratios": [1], "options": {"duration_s": 99}},
+    {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"absorber_force_n": 50000}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"absorber_force_n": 4000}},
+    {
+        "scenario": "fall-arrest",
+        "stiffness_ratios": [1],
+        "options": {"absorber_force_n": 4000, "force_csv": "time_s,force_N\n0,0\n0.1,5000\n"},
+    },
 ]
 BAD_BATCHES = [
     {"sweeps": []},
@@ -183,7 +190,12 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
         shown = [
             ("threshold", "#scenario", "tilt", common),
             ("threshold", "#scenario", "pothole", [*common, "speed_m_per_s"]),
-            ("threshold", "#scenario", "fall-arrest", [*common, "drop_height_m", "force_csv"]),
+            (
+                "threshold",
+                "#scenario",
+                "fall-arrest",
+                [*common, "drop_height_m", "force_csv", "absorber_force_n"],
+            ),
             ("response", "#test", "curb", ["time_step_s", "speed_m_per_s", "duration_s"]),
         ]
         for kind, select, target, names in shown:

@@ -226,6 +226,21 @@ def test_fall_arrest_lift_converges_when_the_time_step_halves(drop_height_m: flo
     assert abs(half["threshold"] - full["threshold"]) < 0.01 * full["threshold"]
 
 
+def test_fall_arrest_through_an_energy_absorber_is_the_absorber_history_as_a_csv() -> None:
+    from sim.scenarios import lanyard
+
+    built = threshold("fall-arrest", 1.0, drop_height_m=1.83, absorber_force_n=6000.0)
+    csv = lanyard.arrest_csv(lanyard.arrest(1.83, 6000.0))
+    given = threshold("fall-arrest", 1.0, force_csv=csv)
+    assert built["details"]["peak_force_N"] == pytest.approx(6000.0, abs=1.0)
+    assert "absorber deploying at 6000 N" in built["details"]["force_source"]
+    assert built["threshold"] == pytest.approx(given["threshold"], abs=0.01)  # CSV: 0.01 N
+    assert built["threshold"] < threshold("fall-arrest", 1.0, drop_height_m=1.83)["threshold"]
+    with pytest.raises(InputError) as err:
+        threshold("fall-arrest", 1.0, absorber_force_n=6000.0, force_csv=csv)
+    assert err.value.field == "absorber_force_n"
+
+
 def test_fall_arrest_accepts_a_user_force_csv() -> None:
     csv = "time_s,force_N\n0,0\n0.2,0\n0.25,9000\n0.3,0\n1.0,0\n"
     r = threshold("fall-arrest", 1.0, force_csv=csv)
