@@ -17,12 +17,13 @@ rises ~10% of the drop); the lift's rail is treated as a fixed
 anchor (it moves millimetres while the manikin moves metres).
 
 An energy-absorbing lanyard (the thesis's tests used them, 3.2) is the same webbing in series with
-a tear-web absorber (`arrest`): while the webbing's force would exceed the
-absorber's deployment force and the manikin still moves down, the absorber tears and the force is
-the deployment force; once the manikin turns, the tear stays and the webbing carries the rebound.
-ANSI Z359.13 holds a personal absorber's average arrest force to 4.0 kN (900 lbf) and its
-deployment to 1.2 m; the deployment force is the user's (the fall arrest's `absorber_force_n`,
-`scissorlift lanyard`), since the thesis names no absorber. Without an absorber (infinite deployment force) it is the elastic model above.
+a tear-web absorber (`arrest`): while the webbing's force would exceed the absorber's deployment
+force and the manikin still moves down, the absorber tears and the force is the deployment force;
+once the manikin turns, the tear stays and the webbing carries the rebound. ANSI Z359.13 holds a
+personal absorber's average arrest force to 4.0 kN (900 lbf) and its deployment to 1.2 m. The
+deployment force is the user's (the fall arrest's `absorber_force_n`, `scissorlift lanyard`),
+since the thesis names no absorber. Without an absorber (infinite deployment force) it is the
+elastic model above.
 """
 
 from __future__ import annotations
