@@ -145,7 +145,7 @@ def register(app: typer.Typer) -> None:
             option = {
                 "drop_height_m": "drop-height",
                 "mass_kg": "mass",
-                "absorber_force_N": "absorber-force",
+                "absorber_force_n": "absorber-force",
             }.get(err.field, err.field)
             _fail(InputError(option, err.value, err.allowed))
         except OSError as err:

@@ -26,7 +26,7 @@ import numpy as np
 from sim import analysis, iso16368
 from sim.assembly import settled_lift
 from sim.force_history import parse_force_csv
-from sim.limits import DROP_HEIGHT_M, InputError
+from sim.limits import InputError
 from sim.model import ExternalLoad, Record
 from sim.scenarios import lanyard
 from sim.scenarios.common import (
@@ -60,9 +60,7 @@ def history(options: Options) -> tuple[np.ndarray, str]:
     drop = float(options.extra.get("drop_height_m", 1.83))
     if absorber is None:
         return lanyard.shipped_history(drop), f"rebuilt {drop} m drop (sim.scenarios.lanyard)"
-    if drop not in DROP_HEIGHT_M:
-        raise InputError("drop_height_m", drop, "one of " + ", ".join(map(str, DROP_HEIGHT_M)))
-    a = lanyard.arrest(drop, float(absorber))
+    a = lanyard.arrest(lanyard.check_shipped_drop(drop), float(absorber))
     return a.rows, (
         f"rebuilt {drop} m drop, energy absorber deploying at {float(absorber):.0f} N, "
         f"torn {a.torn_m:.3f} m (sim.scenarios.lanyard.arrest)"

@@ -159,11 +159,11 @@ def arrest(
     LANYARD_DROP_M.check("drop_height_m", drop_m)
     MANIKIN_MASS.check("mass_kg", mass_kg)
     if not math.isinf(deploy_force_n):
-        ABSORBER_FORCE_N.check("absorber_force_N", deploy_force_n)
+        ABSORBER_FORCE_N.check("absorber_force_n", deploy_force_n)
         weight = mass_kg * GRAVITY
         if deploy_force_n <= 1.2 * weight:
             raise InputError(
-                "absorber_force_N",
+                "absorber_force_n",
                 deploy_force_n,
                 f"above 1.2 x the manikin's weight ({1.2 * weight:.0f} N for {mass_kg:g} kg)",
             )
@@ -178,25 +178,36 @@ def arrest(
     return Arrest(np.vstack([lead, rows]), drop_m, mass_kg, deploy_force_n, torn)
 
 
-def shipped_history(drop_m: float) -> np.ndarray:
-    """The documented history shipped as package data (sim/data/fall_arrest_<h>m.csv)."""
+def check_shipped_drop(drop_m: float) -> float:
+    """`drop_m` if it is one of the shipped drops (DROP_HEIGHT_M), else InputError."""
     if drop_m not in DROP_HEIGHT_M:
         raise InputError("drop_height_m", drop_m, "one of " + ", ".join(map(str, DROP_HEIGHT_M)))
+    return drop_m
+
+
+def shipped_history(drop_m: float) -> np.ndarray:
+    """The documented history shipped as package data (sim/data/fall_arrest_<h>m.csv)."""
+    check_shipped_drop(drop_m)
     text = resources.files("sim").joinpath(f"data/fall_arrest_{drop_m:.2f}m.csv").read_text()
     return parse_force_csv(text)
 
 
-def write_csv(rows: np.ndarray, drop_m: float) -> str:
+def _csv(header: str, rows: np.ndarray) -> str:
     out = io.StringIO()
-    out.write(
-        f"# lanyard force for a {drop_m} m manikin drop, rebuilt by sim.scenarios.lanyard: "
-        f"{MANIKIN_MASS_KG} kg, k = {calibrated_stiffness():.0f} N/m (10.7 kN at 0.914 m), "
-        f"damping ratio {DAMPING_RATIO}\n"
-    )
+    out.write(f"# {header}\n")
     out.write("time_s,force_N\n")
     for t, f in rows:
         out.write(f"{t:.4f},{f:.2f}\n")
     return out.getvalue()
+
+
+def write_csv(rows: np.ndarray, drop_m: float) -> str:
+    return _csv(
+        f"lanyard force for a {drop_m} m manikin drop, rebuilt by sim.scenarios.lanyard: "
+        f"{MANIKIN_MASS_KG} kg, k = {calibrated_stiffness():.0f} N/m (10.7 kN at 0.914 m), "
+        f"damping ratio {DAMPING_RATIO}",
+        rows,
+    )
 
 
 def arrest_csv(a: Arrest) -> str:
@@ -206,15 +217,10 @@ def arrest_csv(a: Arrest) -> str:
         if math.isinf(a.deploy_force_n)
         else f"absorber deploying at {a.deploy_force_n:.0f} N, torn {a.torn_m:.3f} m"
     )
-    out = io.StringIO()
-    out.write(
-        f"# lanyard force, sim.scenarios.lanyard.arrest (code {code_version()}): drop_height_m "
+    return _csv(
+        f"lanyard force, sim.scenarios.lanyard.arrest (code {code_version()}): drop_height_m "
         f"{a.drop_m:g}, mass_kg {a.mass_kg:g}, webbing k {calibrated_stiffness():.0f} N/m "
         f"(10.7 kN at 0.914 m, 77 kg), damping ratio {DAMPING_RATIO}; {absorber}; "
-        f"peak {a.peak_force_n:.0f} N\n"
+        f"peak {a.peak_force_n:.0f} N",
+        a.rows,
     )
-    out.write("time_s,force_N\n")
-    rows = a.rows
-    for t, f in rows:
-        out.write(f"{t:.4f},{f:.2f}\n")
-    return out.getvalue()

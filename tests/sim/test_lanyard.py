@@ -119,8 +119,8 @@ def test_a_fully_torn_absorber_leaves_the_webbing_to_stop_the_rest() -> None:
     [
         ({"drop_m": 9.0}, "drop_height_m"),
         ({"drop_m": 1.83, "mass_kg": 300.0}, "mass_kg"),
-        ({"drop_m": 1.83, "deploy_force_n": 50e3}, "absorber_force_N"),
-        ({"drop_m": 1.83, "deploy_force_n": 1000.0, "mass_kg": 120.0}, "absorber_force_N"),
+        ({"drop_m": 1.83, "deploy_force_n": 50e3}, "absorber_force_n"),
+        ({"drop_m": 1.83, "deploy_force_n": 1000.0, "mass_kg": 120.0}, "absorber_force_n"),
     ],
 )
 def test_bad_lanyard_inputs_name_the_field(kwargs: dict, field: str) -> None:
