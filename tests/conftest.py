@@ -7,11 +7,18 @@ from __future__ import annotations
 
 import pytest
 
-# the end-to-end diagnoses, longest first (seconds in session 10's `./run test --durations`)
+# the longest files, longest first: pytest-xdist gives each free worker the next one
+# (seconds in session 16's `./run test --durations`: the end-to-end diagnoses, then the
+# scenarios; until then test_scenarios.py, ~310 s in one file, was collected after most short
+# files, and the suite took 1238 s on two workers for 2134 s of CPU; split in two since)
 LONGEST_FIRST = (
-    "tests/sim/loop/test_diagnosis.py",  # ~670
-    "tests/sim/loop/test_diagnosis_two_effects.py",  # ~540
-    "tests/sim/loop/test_diagnosis_controls.py",  # ~380
+    "tests/sim/loop/test_diagnosis.py",  # ~665
+    "tests/sim/loop/test_diagnosis_two_effects.py",  # ~560
+    "tests/sim/loop/test_diagnosis_controls.py",  # ~375
+    "tests/sim/test_fall_arrest.py",  # ~170
+    "tests/sim/test_scenarios.py",  # ~140
+    "tests/sim/loop/test_refit_with_recalibration.py",  # ~50
+    "tests/sim/loop/test_measurement_model.py",  # ~55
 )
 
 
