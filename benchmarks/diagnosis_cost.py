@@ -1,0 +1,102 @@
+"""Where one diagnosis spends its time: a cProfile of `diagnose_response` on one synthetic curb
+record, summed by stage, and how many settled simulators it built against how many distinct
+parameter sets it asked for.
+
+    .venv/bin/python benchmarks/diagnosis_cost.py [--effect clearance,coulomb_friction]
+        [--seed 4] [--duration 6] [--dataset DIR/curb.json]
+
+The default is the suite's longest test (test_diagnosis_two_effects.py). cProfile slows the
+Python-side code, so the stage figures are shares, not wall times; the first line is the wall
+time under the profiler. Session 16 (before the Butterworth designs were cached): 699 s under
+the profiler, of which PyBullet's stepSimulation 312 s, settles 226 s (166 simulators built,
+205 tilt-stiffness probes), the trigger alignment 90 s, of it the filter design 47 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import cProfile
+import pstats
+import tempfile
+import time
+from pathlib import Path
+
+from sim.loop import simulate
+from sim.loop.dataset import load_dataset
+from sim.loop.diagnose import diagnose_response
+from sim.loop.synth import synthesize
+
+# stage -> (file suffix, function name) whose cumulative time is the stage's
+STAGES = {
+    "pybullet stepSimulation": ("~", "<built-in method pybullet.stepSimulation>"),
+    "model.step (all of a step)": ("sim/model.py", "step"),
+    "settles (assembly, test set-up, probes)": ("sim/assembly.py", "settle"),
+    "simulators built (build_test)": ("sim/validation.py", "build_test"),
+    "tilt-stiffness probes": ("sim/loop/simulate.py", "tilt_stiffness"),
+    "response replays": ("sim/loop/simulate.py", "run"),
+    "time-step corrections": ("sim/loop/diagnose.py", "step_correction"),
+    "trigger alignment's shift search": ("sim/loop/diagnose.py", "cost"),
+    "low-pass filtering": ("sim/loop/residual.py", "lowpass"),
+    "Butterworth design (scipy.signal.butter)": ("_filter_design.py", "butter"),
+    "least squares (scipy)": ("least_squares.py", "least_squares"),
+}
+
+
+def cumulative(stats: pstats.Stats, suffix: str, name: str) -> tuple[float, int]:
+    total, calls = 0.0, 0
+    for (path, _line, func), (_cc, nc, _tt, ct, _callers) in stats.stats.items():  # type: ignore[attr-defined]
+        if func == name and path.endswith(suffix):
+            total, calls = total + ct, calls + nc
+    return total, calls
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--effect", default="clearance,coulomb_friction")
+    ap.add_argument("--seed", type=int, default=4)
+    ap.add_argument("--duration", type=float, default=6.0)
+    ap.add_argument("--dataset", type=Path, help="an existing dataset instead of a synthesis")
+    args = ap.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = args.dataset
+        if path is None:
+            path = synthesize("curb", args.effect, args.seed, Path(tmp), duration_s=args.duration)
+        dataset = load_dataset(path)
+
+        requested: collections.Counter[str] = collections.Counter()
+        built: collections.Counter[str] = collections.Counter()
+        get = simulate.SimulatorCache.get
+
+        def counting_get(self: simulate.SimulatorCache, params):  # type: ignore[no-untyped-def]
+            requested[params.hash] += 1
+            if params.hash not in self._sims:
+                built[params.hash] += 1
+            return get(self, params)
+
+        simulate.SimulatorCache.get = counting_get  # type: ignore[method-assign]
+        profiler = cProfile.Profile()
+        started = time.perf_counter()
+        profiler.enable()
+        report = diagnose_response(dataset)
+        profiler.disable()
+        wall_s = time.perf_counter() - started
+        simulate.SimulatorCache.get = get  # type: ignore[method-assign]
+
+    stats = pstats.Stats(profiler)
+    print(f"dataset {path}: verdict {report['verdict']}, selected "
+          f"{[s['effect'] for s in report['selected']]}")  # fmt: skip
+    print(f"wall under the profiler {wall_s:.1f} s, simulations "
+          f"{report['after']['metrics'].get('simulations')}")  # fmt: skip
+    print(f"settled simulators: {sum(requested.values())} asked for, {len(requested)} distinct "
+          f"parameter sets, {sum(built.values())} built ({sum(built.values()) - len(built)} "
+          "rebuilt after eviction)")  # fmt: skip
+    print(f"{'stage':44s} {'cum s':>8s} {'share':>6s} {'calls':>9s}")
+    for stage, (suffix, name) in STAGES.items():
+        ct, calls = cumulative(stats, suffix, name)
+        print(f"{stage:44s} {ct:8.1f} {ct / wall_s:6.1%} {calls:9d}")
+
+
+if __name__ == "__main__":
+    main()
