@@ -6,10 +6,12 @@ parameter sets it asked for.
         [--seed 4] [--duration 6] [--dataset DIR/curb.json]
 
 The default is the suite's longest test (test_diagnosis_two_effects.py). cProfile slows the
-Python-side code, so the stage figures are shares, not wall times; the first line is the wall
-time under the profiler. Session 16 (before the Butterworth designs were cached): 699 s under
-the profiler, of which PyBullet's stepSimulation 312 s, settles 226 s (166 simulators built,
-205 tilt-stiffness probes), the trigger alignment 90 s, of it the filter design 47 s.
+Python-side code, so the stage figures are shares, not wall times; the second line is the wall
+time under the profiler. Session 16, the two-effect record (seed 4, 6 s): before the Butterworth
+designs were cached, 699 s under the profiler, of which stepSimulation 312 s, settles 226 s, the
+filter design 47 s; after, 576 s: stepSimulation 278 s (48 %), settles 201 s (35 %: 166
+simulators built for 133 distinct parameter sets, 205 tilt-stiffness probes 84 s), time-step
+corrections 104 s, the alignment's shift search 38 s, the filter design 0.1 s (90 designs).
 """
 
 from __future__ import annotations
