@@ -269,3 +269,32 @@ def test_an_effect_whose_reported_interval_reaches_zero_is_doubtful():
     assert doubtful_effects([gap, mode([1.48, 9.05])]) == []
     assert doubtful_effects([gap, mode([-0.17, 10.7])]) == [1]
     assert doubtful_effects([mode([-0.17, 10.7]), gap]) == [0]  # the first effect too
+
+
+def test_cached_filter_designs_equal_fresh_ones_and_a_caller_cannot_alter_them():
+    """residual.butter_sos caches scipy's designs (session 16): the filters must be the ones a
+    fresh design gives, on every rate and type the loop uses, and a caller writing into the
+    array it got must not change what the next caller gets."""
+    from scipy import signal
+
+    from sim.loop import residual
+
+    y = np.random.default_rng(2).normal(size=(2000, 3))
+    for fs in (FS, 1000.0, 1.0 / float(np.median(np.diff(np.arange(0.0, 2.0, 2.5e-4))))):
+        fresh = signal.butter(4, residual.BAND_HZ[1], fs=fs, output="sos")
+        np.testing.assert_array_equal(residual.lowpass(y, fs), signal.sosfiltfilt(fresh, y, axis=0))
+        bandpass = signal.butter(2, residual.BAND_HZ, btype="bandpass", fs=fs, output="sos")
+        np.testing.assert_array_equal(
+            residual.band(y, fs), signal.sosfiltfilt(bandpass, y - y.mean(axis=0), axis=0)
+        )
+        sensor = signal.butter(2, 0.2 * fs, fs=fs, output="sos")
+        np.testing.assert_array_equal(
+            residual.sensor_filter(y, fs, 0.2 * fs, 2),
+            signal.sosfilt(sensor, y - y[0], axis=0) + y[0],
+        )
+    got = residual.butter_sos(4, residual.BAND_HZ[1], FS)
+    got[:] = 0.0
+    np.testing.assert_array_equal(
+        residual.butter_sos(4, residual.BAND_HZ[1], FS),
+        signal.butter(4, residual.BAND_HZ[1], fs=FS, output="sos"),
+    )
