@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -61,8 +62,26 @@ def dominant_frequency(x: np.ndarray, fs: float, band: tuple[float, float]) -> f
     return float(freqs[k])
 
 
+@functools.lru_cache(maxsize=64)
+def _butter_design(
+    order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str
+) -> np.ndarray:
+    return np.asarray(signal.butter(order, cutoff_hz, btype=btype, fs=fs, output="sos"))
+
+
+def butter_sos(
+    order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str = "lowpass"
+) -> np.ndarray:
+    """A Butterworth filter's second-order sections, designed once per (order, cutoff, rate,
+    type): the loop's diagnosis filters ~40 000 model records on a handful of rates, and
+    designing the filter each time was 7 % of its CPU (session 16, cProfile of the two-effect
+    diagnosis). A
+    copy per call (scipy's sosfilt wants a writable array), so no caller can alter the cache."""
+    return np.array(_butter_design(order, cutoff_hz, fs, btype))
+
+
 def bandpass(x: np.ndarray, fs: float, band: tuple[float, float], order: int = 2) -> np.ndarray:
-    sos = signal.butter(order, band, btype="bandpass", fs=fs, output="sos")
+    sos = butter_sos(order, band, fs, "bandpass")
     return signal.sosfiltfilt(sos, np.asarray(x, float) - np.mean(x))
 
 

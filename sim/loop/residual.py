@@ -10,7 +10,6 @@ worth (Geyer's initial positive sequence), used by the information criterion.
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any
 
@@ -25,37 +24,20 @@ MODE_BANDS = {"x": (0.4, 3.0), "y": (0.2, 3.0), "z": (3.0, 12.0)}
 LJUNG_BOX_LAGS = 20
 
 
-@functools.lru_cache(maxsize=64)
-def _butter_design(
-    order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str
-) -> np.ndarray:
-    return np.asarray(signal.butter(order, cutoff_hz, btype=btype, fs=fs, output="sos"))
-
-
-def butter_sos(
-    order: int, cutoff_hz: float | tuple[float, float], fs: float, btype: str = "lowpass"
-) -> np.ndarray:
-    """A Butterworth filter's second-order sections, designed once per (order, cutoff, rate,
-    type): a diagnosis filters ~40 000 model records on a handful of rates, and designing the
-    filter each time was 7 % of its CPU (session 16, cProfile of the two-effect diagnosis). A
-    copy per call (scipy's sosfilt wants a writable array), so no caller can alter the cache."""
-    return np.array(_butter_design(order, cutoff_hz, fs, btype))
-
-
 def lowpass(y: np.ndarray, fs: float, cutoff_hz: float = BAND_HZ[1]) -> np.ndarray:
-    sos = butter_sos(4, cutoff_hz, fs)
+    sos = analysis.butter_sos(4, cutoff_hz, fs)
     return signal.sosfiltfilt(sos, y, axis=0)
 
 
 def sensor_filter(y: np.ndarray, fs: float, cutoff_hz: float, order: int) -> np.ndarray:
     """A sensor's causal Butterworth anti-alias filter, started at rest on the first sample (as
     a device switched on before the test is): the generator's and the diagnosis's model of it."""
-    sos = butter_sos(order, cutoff_hz, fs)
+    sos = analysis.butter_sos(order, cutoff_hz, fs)
     return signal.sosfilt(sos, y - y[0], axis=0) + y[0]
 
 
 def band(y: np.ndarray, fs: float) -> np.ndarray:
-    sos = butter_sos(2, BAND_HZ, fs, "bandpass")
+    sos = analysis.butter_sos(2, BAND_HZ, fs, "bandpass")
     return signal.sosfiltfilt(sos, y - np.mean(y, axis=0), axis=0)
 
 

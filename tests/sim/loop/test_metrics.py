@@ -272,11 +272,12 @@ def test_an_effect_whose_reported_interval_reaches_zero_is_doubtful():
 
 
 def test_cached_filter_designs_equal_fresh_ones_and_a_caller_cannot_alter_them():
-    """residual.butter_sos caches scipy's designs (session 16): the filters must be the ones a
+    """analysis.butter_sos caches scipy's designs (session 16): the filters must be the ones a
     fresh design gives, on every rate and type the loop uses, and a caller writing into the
     array it got must not change what the next caller gets."""
     from scipy import signal
 
+    from sim import analysis
     from sim.loop import residual
 
     y = np.random.default_rng(2).normal(size=(2000, 3))
@@ -287,14 +288,19 @@ def test_cached_filter_designs_equal_fresh_ones_and_a_caller_cannot_alter_them()
         np.testing.assert_array_equal(
             residual.band(y, fs), signal.sosfiltfilt(bandpass, y - y.mean(axis=0), axis=0)
         )
+        mode = signal.butter(2, (0.5, 3.0), btype="bandpass", fs=fs, output="sos")
+        np.testing.assert_array_equal(
+            analysis.bandpass(y[:, 0], fs, (0.5, 3.0)),
+            signal.sosfiltfilt(mode, y[:, 0] - y[:, 0].mean()),
+        )
         sensor = signal.butter(2, 0.2 * fs, fs=fs, output="sos")
         np.testing.assert_array_equal(
             residual.sensor_filter(y, fs, 0.2 * fs, 2),
             signal.sosfilt(sensor, y - y[0], axis=0) + y[0],
         )
-    got = residual.butter_sos(4, residual.BAND_HZ[1], FS)
+    got = analysis.butter_sos(4, residual.BAND_HZ[1], FS)
     got[:] = 0.0
     np.testing.assert_array_equal(
-        residual.butter_sos(4, residual.BAND_HZ[1], FS),
+        analysis.butter_sos(4, residual.BAND_HZ[1], FS),
         signal.butter(4, residual.BAND_HZ[1], fs=FS, output="sos"),
     )
