@@ -89,6 +89,10 @@ STEP_EXTRAPOLATION = 2.0
 # 2 x 0.25 ms - 0.5 ms 0.0028 (trapped air and structural mode alike), for one 0.25 ms
 # simulation (5 s) per move of the correction. The screening keeps the half step alone.
 FINAL_STEP_DIVISOR = 4
+# settled simulators kept per fine step (28 MB each): the corrections of one diagnosis ask for
+# 3-10 parameter sets per step, most of them twice or more in a row (clearance seed 7: 13 fine
+# settles and 10 tilt-stiffness probes for 8 distinct sets; benchmarks/diagnosis_cost.py)
+FINE_CACHED = 3
 NOMINAL = (1.0,) * len(RECALIBRATION)  # the recalibration factors of the nominal model
 JOINT_STEP = 0.005  # the final fit's finite-difference step, unit coordinates (section 6, step 6)
 EFFECT_STEP = 0.02  # an effect's own fit's step, unit coordinates
@@ -198,6 +202,7 @@ class ResponseProblem:
         # the finest step of the correction, as a divisor of the fit's: 2 while screening,
         # FINAL_STEP_DIVISOR in the final fit (the two finest steps extrapolated)
         self.step_divisor = 2
+        self._fine: dict[int, SimulatorCache] = {}
         self._correction: np.ndarray | None = None
         self.correction_at: dict[str, Any] | None = None
         self.simulations = 0
@@ -286,18 +291,7 @@ class ResponseProblem:
         dynamic = self._dynamic(effects)
         key = (divisor, tuple(round(x, 10) for x in recal), dynamic)
         if key not in self._numerical:
-            fine = ResponseSimulator(
-                self.cache.test,
-                self.params_for(recal, dynamic),
-                self.cache.speed,
-                self.cache.dt / divisor,
-                self.cache.duration,
-                self.cache.settle_ke_tol_j,
-            )
-            try:
-                out = self._run(fine, dynamic)
-            finally:
-                fine.close()
+            out = self._run(self._fine_cache(divisor).get(self.params_for(recal, dynamic)), dynamic)
             t_model, coarse, ok, _msg = self._simulate(recal, dynamic)
             if not (ok and out.success):
                 self._numerical[key] = np.zeros_like(coarse)
@@ -310,6 +304,17 @@ class ResponseProblem:
                     - coarse
                 )
         return self._numerical[key]
+
+    def _fine_cache(self, divisor: int) -> SimulatorCache:
+        """Settled simulators at the step / `divisor`: a correction is often refreshed at the
+        same parameters with other effects (a gap refitted, its forms), which then costs the
+        fine response alone, not a fine settle and tilt-stiffness probe as well."""
+        if divisor not in self._fine:
+            c = self.cache
+            self._fine[divisor] = SimulatorCache(
+                c.test, c.speed, c.dt / divisor, c.duration, c.settle_ke_tol_j, size=FINE_CACHED
+            )
+        return self._fine[divisor]
 
     def fine_time_steps_s(self, divisor: int) -> list[float]:
         """The steps a correction with finest step dt / `divisor` is extrapolated from."""
@@ -401,6 +406,8 @@ class ResponseProblem:
 
     def close(self) -> None:
         self.cache.close()
+        for fine in self._fine.values():
+            fine.close()
 
 
 def _ic(problem: ResponseProblem, r: np.ndarray, k: int, n_eff_ratio: float) -> float:

@@ -148,7 +148,9 @@ class ResponseSimulator:
 
 
 class SimulatorCache:
-    """Settled simulators by parameter hash (a recalibration revisits a handful of sets)."""
+    """Settled simulators by parameter hash (a recalibration revisits a handful of sets), the
+    `size` most recently used kept; a rebuilt simulator is the same settled state (the build is
+    deterministic), and the tilt stiffness it measured is kept past its eviction."""
 
     def __init__(
         self,
@@ -157,24 +159,33 @@ class SimulatorCache:
         time_step_s: float,
         duration_s: float,
         settle_ke_tol_j: float = FIT_SETTLE_KE_TOL_J,
+        size: int = 6,
     ):
         self.test, self.speed, self.dt, self.duration = test, speed_m_per_s, time_step_s, duration_s
         self.settle_ke_tol_j = settle_ke_tol_j
+        self.size = size
         self._sims: dict[str, ResponseSimulator] = {}
+        self._tilt: dict[str, float] = {}  # tilt stiffness by parameter hash, N m/rad
         self.settles = 0
 
     def get(self, params: LiftParams) -> ResponseSimulator:
-        sim = self._sims.get(params.hash)
+        sim = self._sims.pop(params.hash, None)
         if sim is None:
-            if len(self._sims) >= 6:  # keep memory bounded: drop the oldest
-                oldest = next(iter(self._sims))
-                self._sims.pop(oldest).close()
+            if len(self._sims) >= self.size:  # keep memory bounded: drop the least recently used
+                self._evict(next(iter(self._sims)))
             sim = ResponseSimulator(
                 self.test, params, self.speed, self.dt, self.duration, self.settle_ke_tol_j
             )
-            self._sims[params.hash] = sim
+            sim._tilt_stiffness = self._tilt.get(params.hash)
             self.settles += 1
+        self._sims[params.hash] = sim  # (re)inserted last: the most recently used
         return sim
+
+    def _evict(self, key: str) -> None:
+        sim = self._sims.pop(key)
+        if sim._tilt_stiffness is not None:
+            self._tilt[key] = sim._tilt_stiffness
+        sim.close()
 
     def close(self) -> None:
         for sim in self._sims.values():

@@ -127,3 +127,27 @@ def test_the_fitted_model_responds_smoothly_to_its_parameters():
     steps = [float(np.sqrt(np.mean((b - a) ** 2))) for a, b in pairwise(responses)]
     assert max(abs(h) for h in heights) < 5e-6  # settled to the height, not 0.02-0.04 mm off
     assert max(steps) < 1.5 * min(steps), steps  # no jump: the steps are alike
+
+
+def test_the_simulator_cache_keeps_the_most_recently_used_and_what_an_evicted_one_measured():
+    """A fit returns to its current point between finite-difference steps, so the cache keeps
+    the most recently used simulators (it dropped the oldest-built until session 17, and rebuilt
+    the current point); the tilt stiffness a simulator measured outlives it, since a rebuilt
+    simulator is the same settled state."""
+    base = LiftParams.default()
+    cache = SimulatorCache("curb", 0.29, 1e-3, 0.2, size=2)
+    a, b, c = (diagnose.recalibrated(base, (f, 1.0, 1.0)) for f in (1.0, 1.01, 1.02))
+    first = cache.get(a)
+    stiffness = first.tilt_stiffness()
+    assert 2e5 < stiffness < 5e6  # N m/rad: 4 kN m tilts the stack by a few mrad
+    cache.get(b)
+    assert cache.get(a) is first  # used last: kept
+    cache.get(c)  # evicts b, the least recently used
+    assert cache.get(a) is first and cache.settles == 3
+    cache.get(b)  # evicts c; then a, whose stiffness is kept
+    cache.get(c)
+    rebuilt = cache.get(a)
+    assert rebuilt is not first and cache.settles == 6
+    assert rebuilt._tilt_stiffness == stiffness  # not probed again
+    assert rebuilt.run().accel_m_per_s2.shape[1] == 3
+    cache.close()
