@@ -1,10 +1,13 @@
 """The loop end to end on synthetic curb data (issue 6, done-when 1-3 at reduced seed counts):
 a clearance found, with its size and its form uncertainty, also when recalibration absorbed it.
 
-Each case synthesizes a dataset with `scissorlift synth` (finer step, higher-fidelity effect,
+The case synthesizes a dataset with `scissorlift synth` (finer step, higher-fidelity effect,
 perturbed parameters, sensor chain) and diagnoses it with `scissorlift diagnose --json`; only
-these tests read truth.json. benchmarks/diagnosis.py runs the full 10 seeds. The controls are
-in test_diagnosis_controls.py (a file per share of the work, so pytest-xdist's workers split it).
+these tests read truth.json. It is clearance seed 2, the case in which recalibration first takes
+the gap for a stiffness error; until session 17 the interface, size and form checks ran on a
+second diagnosis (seed 7, 5 s), which cost 440 s of the suite's CPU and checked nothing seed 2
+does not. benchmarks/diagnosis.py runs the full 10 seeds. The controls are in
+test_diagnosis_controls.py (a file per share of the work, so pytest-xdist's workers split it).
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ def tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def clearance_case(tmp: Path) -> tuple[dict, dict]:
-    return diagnose_synthetic(tmp, "clearance", 7)
+    """Clearance seed 2 as benchmarks/diagnosis.py makes it (6 s)."""
+    return diagnose_synthetic(tmp, "clearance", 2, duration="6")
 
 
 def test_interface_and_a_clearance_is_found(clearance_case: tuple[dict, dict]):
@@ -47,12 +51,14 @@ def test_interface_and_a_clearance_is_found(clearance_case: tuple[dict, dict]):
 
 
 def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict]):
-    """Recalibration runs first and took this gap's softening for a -10 % stiffness error; the
-    gap then fitted at 0.25-0.36 of its size until the final fit got a second start from the
-    nominal model (docs/loop.md, section 6)."""
+    """Recalibration runs first and takes this gap's softening for a stiffness error (factor
+    0.77 in session 5; seed 7 fitted its gap at 0.25-0.36 of its size until the final fit got a
+    second start from the nominal model, docs/loop.md, section 6). The final fit ends on the
+    true factors (0.9847 for 0.9857 in session 17)."""
     report, truth = clearance_case
     factors = report["after"]["metrics"]["recalibration_factors"]
-    assert factors["stiffness_ratio_factor"] == pytest.approx(1.0, abs=0.04)  # truth: 1.0075
+    true_factor = truth["parameter_factors"]["stiffness_ratio"]
+    assert factors["stiffness_ratio_factor"] == pytest.approx(true_factor, abs=0.02)
     true_gap = truth["effects"][0]["parameters"]["gap_rad"]
     # since session 8 (the sensor's filter and the step error modelled) within a few per cent
     assert 0.9 * true_gap < report["selected"][0]["parameters"]["gap_rad"] < 1.1 * true_gap
@@ -92,11 +98,10 @@ def test_the_interval_carries_the_form_uncertainty(clearance_case: tuple[dict, d
     assert lo <= truth["effects"][0]["parameters"]["gap_rad"] <= hi
 
 
-def test_an_effect_absorbed_by_recalibration_is_still_fitted(tmp: Path):
-    """Clearance seed 2 as benchmarks/diagnosis.py makes it (6 s): recalibration takes the gap
-    for factors 0.77 / 1.36, on which the gap screened fourth and was never fitted, and Coulomb
-    friction was selected in its place (session 5). The first round now screens on the nominal
-    model as well (docs/loop.md, section 6)."""
-    report, _truth = diagnose_synthetic(tmp, "clearance", 2, duration="6")
+def test_an_effect_absorbed_by_recalibration_is_still_fitted(clearance_case: tuple[dict, dict]):
+    """Recalibration takes this gap for factors 0.77 / 1.36, on which the gap screened fourth
+    and was never fitted, and Coulomb friction was selected in its place (session 5). The first
+    round now screens on the nominal model as well (docs/loop.md, section 6)."""
+    report, _truth = clearance_case
     assert [s["effect"] for s in report["selected"]] == ["clearance"]
     assert report["candidates"][0]["effect"] == "clearance"
