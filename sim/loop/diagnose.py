@@ -1240,13 +1240,14 @@ def _diagnose(problem: ResponseProblem, started: float) -> dict[str, Any]:
                     for c in [*selected, *dropped]
                 ],
                 "simulations": problem.simulations,
-                "settles": problem.cache.settles,
+                "settles": problem.cache.settles,  # at the fit's step; the corrections' below
                 "settle_ke_tol_j": problem.cache.settle_ke_tol_j,
                 "time_step_correction": {  # to the step-free response (step_correction)
                     "fine_time_step_s": problem.cache.dt / 2,
                     "final_fine_time_steps_s": problem.fine_time_steps_s(FINAL_STEP_DIVISOR),
                     "extrapolation": STEP_EXTRAPOLATION,
                     "at": problem.correction_at,
+                    "settles": sum(fine.settles for fine in problem._fine.values()),
                 },
                 "sensor_filter": (
                     None

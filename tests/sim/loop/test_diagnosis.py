@@ -48,6 +48,11 @@ def test_interface_and_a_clearance_is_found(clearance_case: tuple[dict, dict]):
     assert report["heldout"]["after"]["improvement_ci95"][0] > 0.0
     lo, hi = selected["intervals"]["gap_rad"]
     assert 0.0 < lo < hi
+    metrics = report["after"]["metrics"]
+    # the work done: simulators settled at the fit's step and at the corrections' finer ones
+    # (each at least the nominal model's), fewer than the simulations they served
+    assert 1 <= metrics["time_step_correction"]["settles"] < metrics["settles"]
+    assert metrics["settles"] < metrics["simulations"]
 
 
 def test_the_clearance_is_found_with_its_size(clearance_case: tuple[dict, dict]):
