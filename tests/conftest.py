@@ -8,17 +8,18 @@ from __future__ import annotations
 import pytest
 
 # the longest files, longest first: pytest-xdist gives each free worker the next one
-# (seconds in session 16's `./run test --durations`: the end-to-end diagnoses, then the
-# scenarios; until then test_scenarios.py, ~310 s in one file, was collected after most short
-# files, and the suite took 1238 s on two workers for 2134 s of CPU; split in two since)
+# (seconds in session 17's `./run test --durations`, on a machine a third slower than session
+# 16's: the end-to-end diagnoses, then the scenarios; until session 16 test_scenarios.py, ~310 s
+# in one file, was collected after most short files, and the suite took 1238 s on two workers
+# for 2134 s of CPU; split in two since). test_diagnosis.py ran two diagnoses until session 17.
 LONGEST_FIRST = (
-    "tests/sim/loop/test_diagnosis.py",  # ~665
-    "tests/sim/loop/test_diagnosis_two_effects.py",  # ~560
-    "tests/sim/loop/test_diagnosis_controls.py",  # ~375
-    "tests/sim/test_fall_arrest.py",  # ~170
-    "tests/sim/test_scenarios.py",  # ~140
-    "tests/sim/loop/test_refit_with_recalibration.py",  # ~50
-    "tests/sim/loop/test_measurement_model.py",  # ~55
+    "tests/sim/loop/test_diagnosis_two_effects.py",  # ~640
+    "tests/sim/loop/test_diagnosis_controls.py",  # ~560
+    "tests/sim/loop/test_diagnosis.py",  # ~460
+    "tests/sim/test_fall_arrest.py",  # ~190
+    "tests/sim/test_scenarios.py",  # ~180
+    "tests/sim/loop/test_refit_with_recalibration.py",  # ~70
+    "tests/sim/loop/test_measurement_model.py",  # ~85
 )
 
 
