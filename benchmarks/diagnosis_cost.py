@@ -12,6 +12,10 @@ designs were cached, 699 s under the profiler, of which stepSimulation 312 s, se
 filter design 47 s; after, 576 s: stepSimulation 278 s (48 %), settles 201 s (35 %: 166
 simulators built for 133 distinct parameter sets, 205 tilt-stiffness probes 84 s), time-step
 corrections 104 s, the alignment's shift search 38 s, the filter design 0.1 s (90 designs).
+Session 17: the cache keeps the most recently used simulators (it dropped the oldest-built),
+the corrections' finer steps have caches of their own, and a measured tilt stiffness outlives
+its simulator; clearance seed 7 (5 s) then built 79 + 8 simulators, not 80 + 13, and probed 34
+tilt stiffnesses, not 43, for the same report.
 """
 
 from __future__ import annotations
@@ -72,9 +76,10 @@ def main() -> None:
         get = simulate.SimulatorCache.get
 
         def counting_get(self: simulate.SimulatorCache, params):  # type: ignore[no-untyped-def]
-            requested[params.hash] += 1
+            key = f"{self.dt:g} s {params.hash}"  # the fit's step and the corrections' finer ones
+            requested[key] += 1
             if params.hash not in self._sims:
-                built[params.hash] += 1
+                built[key] += 1
             return get(self, params)
 
         simulate.SimulatorCache.get = counting_get  # type: ignore[method-assign]
@@ -91,9 +96,12 @@ def main() -> None:
           f"{[s['effect'] for s in report['selected']]}")  # fmt: skip
     print(f"wall under the profiler {wall_s:.1f} s, simulations "
           f"{report['after']['metrics'].get('simulations')}")  # fmt: skip
-    print(f"settled simulators: {sum(requested.values())} asked for, {len(requested)} distinct "
-          f"parameter sets, {sum(built.values())} built ({sum(built.values()) - len(built)} "
-          "rebuilt after eviction)")  # fmt: skip
+    for dt in sorted({k.split(" s ")[0] for k in requested}, key=float, reverse=True):
+        asked = {k: n for k, n in requested.items() if k.startswith(f"{dt} s ")}
+        made = {k: n for k, n in built.items() if k.startswith(f"{dt} s ")}
+        print(f"settled simulators at {dt} s: {sum(asked.values())} asked for, {len(asked)} "
+              f"distinct parameter sets, {sum(made.values())} built "
+              f"({sum(made.values()) - len(made)} rebuilt after eviction)")  # fmt: skip
     print(f"{'stage':44s} {'cum s':>8s} {'share':>6s} {'calls':>9s}")
     for stage, (suffix, name) in STAGES.items():
         ct, calls = cumulative(stats, suffix, name)
