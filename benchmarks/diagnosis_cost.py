@@ -15,7 +15,10 @@ corrections 104 s, the alignment's shift search 38 s, the filter design 0.1 s (9
 Session 17: the cache keeps the most recently used simulators (it dropped the oldest-built),
 the corrections' finer steps have caches of their own, and a measured tilt stiffness outlives
 its simulator; clearance seed 7 (5 s) then built 79 + 8 simulators, not 80 + 13, and probed 34
-tilt stiffnesses, not 43, for the same report.
+tilt stiffnesses, not 43, for the same report. The two-effect record on session 17's VM (a third
+slower): 846 s under the profiler; at the 1 ms step 381 asked for, 133 distinct, 147 built (166
+before); at 0.5 and 0.25 ms 5 + 3 built for 11 + 7 asked; stepSimulation 47 %, settles 29 %
+(tilt probes 11 %), time-step corrections 14 %.
 """
 
 from __future__ import annotations
