@@ -95,7 +95,9 @@ def report(url: str, timings: list[dict[str, float]]) -> None:
         )
     returning = [t["drawn_ms"] for t in timings[2:]] or [timings[-1]["drawn_ms"]]
     print(f"first visit: {timings[0]['drawn_ms']:.0f} ms")
-    print(f"returning visits (code cache warm), median: {statistics.median(returning):.0f} ms")
+    print(f"returning visits (code cache warm), median: {statistics.median(returning):.0f} ms"
+          " (goal: under 1000 ms; tests/app/test_dashboard_browser.py checks only that it is"
+          " well under the first visit)")  # fmt: skip
     after = [t["drawn_ms"] - t["plotly_ready_ms"] for t in timings]
     print(f"after plotly.js is ready, median: {statistics.median(after):.0f} ms")
 
