@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import os
+import signal
 import socket
+import sqlite3
 import subprocess
 import sys
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import closing, contextmanager
 from pathlib import Path
 
 import httpx
 
 ROOT = Path(__file__).resolve().parents[2]
+SERVED: dict[str, tuple[int, Path]] = {}  # base URL -> pid of its `serve` process, its database
 
 
 def free_port() -> int:
@@ -47,7 +50,54 @@ def serving(db_dir: Path, workers: int = 2, wait_s: float = 30.0) -> Iterator[st
                 except httpx.TransportError:
                     pass
                 time.sleep(0.2)
+        SERVED[base] = (serve.pid, db_dir / "scissorlift.db")
         yield base
     finally:
+        SERVED.pop(base, None)
         serve.terminate()
         serve.wait(60)
+
+
+def worker_pids(base: str) -> list[int]:
+    """The pids of the worker processes `serve` at `base` spawned (its children running
+    multiprocessing's spawn_main; not its resource tracker)."""
+    (parent, _), pids = SERVED[base], []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            command = (stat.parent / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile
+        if ppid == parent and b"spawn_main" in command:
+            pids.append(int(stat.parent.name))
+    return pids
+
+
+@contextmanager
+def workers_held(base: str, workers: int = 2, wait_s: float = 10.0) -> Iterator[None]:
+    """Freeze `serve`'s workers (SIGSTOP) for the block, so a test can see work queued and not yet
+    started whatever the machine's speed; SIGCONT after it, also on failure.
+
+    A worker frozen inside a write transaction would hold SQLite's write lock and block the API:
+    the workers are frozen only at a moment the test itself can take that lock (and let it go)."""
+    pids = worker_pids(base)
+    assert len(pids) == workers, pids
+    deadline = time.monotonic() + wait_s
+    while True:
+        for pid in pids:
+            os.kill(pid, signal.SIGSTOP)
+        try:
+            with closing(sqlite3.connect(SERVED[base][1], timeout=0, isolation_level=None)) as db:
+                db.execute("BEGIN IMMEDIATE")
+                db.execute("ROLLBACK")
+            break
+        except sqlite3.OperationalError:  # "database is locked": one was mid-write; retry
+            for pid in pids:
+                os.kill(pid, signal.SIGCONT)
+            assert time.monotonic() < deadline, "the workers never left the write lock"
+            time.sleep(0.05)
+    try:
+        yield
+    finally:
+        for pid in pids:
+            os.kill(pid, signal.SIGCONT)

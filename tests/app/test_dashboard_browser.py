@@ -19,7 +19,7 @@ from typing import Any
 import httpx
 import pytest
 
-from tests.app.serving import serving
+from tests.app.serving import serving, workers_held
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = Path("/usr/bin/chromium")
@@ -247,16 +247,21 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
     # A real tilt-table threshold sweep (thesis Fig. 14): six log-spaced ratios 0.2..10, coarse
-    # search (~2.5 s of CPU a point).
-    sweep_id = submit_through_the_form(
-        page,
-        {"kind": "threshold", "scenario": "tilt", "mode": "range", "#ratio-from": "0.2",
-         "#ratio-to": "10", "#ratio-count": "6", "#opt-resolution": "coarse"},
-    )  # fmt: skip
-    live = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
-    live.goto(f"{served}/sweep.html?ids={sweep_id}")  # opened while the workers run
+    # search (~0.5-1 s of CPU a point: the whole sweep can finish before a page has loaded, as it
+    # did in CI). The workers are held until both pages show it queued, so the redraws checked
+    # below are of progress made after the pages loaded.
+    with workers_held(served):
+        sweep_id = submit_through_the_form(
+            page,
+            {"kind": "threshold", "scenario": "tilt", "mode": "range", "#ratio-from": "0.2",
+             "#ratio-to": "10", "#ratio-count": "6", "#opt-resolution": "coarse"},
+        )  # fmt: skip
+        live = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
+        live.goto(f"{served}/sweep.html?ids={sweep_id}")
+        live.locator("#summary", has_text=f"Sweep {sweep_id} queued: 0/6 done").wait_for()
+        page.locator(f'tr[data-sweep-id="{sweep_id}"][data-status="queued"]').wait_for()
     seen = watch_until_done(page, sweep_id, timeout_s=240)
-    assert seen[-1] == "6/6 done" and len(seen) >= 2, seen  # progress moved live
+    assert seen[0] == "0/6 done" and seen[-1] == "6/6 done", seen  # progress moved live
     live.locator("#summary", has_text="6/6 done").wait_for(timeout=10_000)  # redrawn, no reload
     live.wait_for_function(
         "document.getElementById('plot').data"
