@@ -58,6 +58,9 @@ def zero_velocities(model: LiftModel) -> None:
         p.resetJointState(model.scissor_id, j, p.getJointState(model.scissor_id, j)[0], 0.0)
 
 
+TILT_PROBE_TORQUE_N_M = 4000.0  # tilts the stack by a few mrad: linear (tests/sim/loop)
+
+
 class ResponseSimulator:
     """One settled test (curb or pothole) that can be replayed with different effects."""
 
@@ -69,7 +72,10 @@ class ResponseSimulator:
         time_step_s: float = 1e-3,
         duration_s: float = 6.0,
         settle_ke_tol_j: float = 1e-4,
+        tilt_stiffness_N_m_per_rad: float | None = None,
     ):
+        """`tilt_stiffness_N_m_per_rad`: what `tilt_stiffness()` measured on an identical build
+        (same test, parameters, speed and step), so it is not probed again."""
         if test not in RESPONSE_TESTS:
             raise InputError("test", test, "curb or pothole")
         self.test, self.params, self.duration_s = test, params, duration_s
@@ -82,7 +88,15 @@ class ResponseSimulator:
         self._stick = list(getattr(self.model, "stick_anchor", []))  # Python-side contact state
         self._drive = None if self.model.drive is None else dataclasses.replace(self.model.drive)
         self.runs = 0
-        self._tilt_stiffness: float | None = None
+        self._tilt_stiffness: dict[float, float] = {}  # N m/rad by probe torque, N m
+        if tilt_stiffness_N_m_per_rad is not None:
+            self._tilt_stiffness[TILT_PROBE_TORQUE_N_M] = tilt_stiffness_N_m_per_rad
+
+    @property
+    def measured_tilt_stiffness(self) -> float | None:
+        """The tilt stiffness at the default probe torque once probed (or handed in), N m/rad;
+        None before."""
+        return self._tilt_stiffness.get(TILT_PROBE_TORQUE_N_M)
 
     def run(self, effects: Sequence[ModelEffect] = ()) -> SimulatedResponse:
         started = time.perf_counter()
@@ -125,10 +139,11 @@ class ResponseSimulator:
             model.stick_anchor = list(self._stick)
         model.drive = None if self._drive is None else dataclasses.replace(self._drive)
 
-    def tilt_stiffness(self, torque_N_m: float = 4000.0) -> float:
+    def tilt_stiffness(self, torque_N_m: float = TILT_PROBE_TORQUE_N_M) -> float:
         """Static stiffness of the stack's tilt relative to the chassis, N m/rad: apply a torque
-        pair of +-torque_N_m from the settled state, settle, and difference the tilts."""
-        if self._tilt_stiffness is None:
+        pair of +-torque_N_m from the settled state, settle, and difference the tilts (probed
+        once per torque)."""
+        if torque_N_m not in self._tilt_stiffness:
             tilts = []
             for sign in (1.0, -1.0):
                 probe = ExternalTorqueProbe(sign * torque_N_m)
@@ -139,8 +154,8 @@ class ResponseSimulator:
                 settle(model, 1.5, ke_tol_j=1e-5)
                 model.effects = ()
                 tilts.append(probe.tilts_rad[-1])
-            self._tilt_stiffness = 2 * torque_N_m / (tilts[0] - tilts[1])
-        return self._tilt_stiffness
+            self._tilt_stiffness[torque_N_m] = 2 * torque_N_m / (tilts[0] - tilts[1])
+        return self._tilt_stiffness[torque_N_m]
 
     def close(self) -> None:
         self.model.p.removeState(self._state)
@@ -174,17 +189,17 @@ class SimulatorCache:
             if len(self._sims) >= self.size:  # keep memory bounded: drop the least recently used
                 self._evict(next(iter(self._sims)))
             sim = ResponseSimulator(
-                self.test, params, self.speed, self.dt, self.duration, self.settle_ke_tol_j
-            )
-            sim._tilt_stiffness = self._tilt.get(params.hash)
+                self.test, params, self.speed, self.dt, self.duration, self.settle_ke_tol_j,
+                tilt_stiffness_N_m_per_rad=self._tilt.get(params.hash),
+            )  # fmt: skip
             self.settles += 1
         self._sims[params.hash] = sim  # (re)inserted last: the most recently used
         return sim
 
     def _evict(self, key: str) -> None:
         sim = self._sims.pop(key)
-        if sim._tilt_stiffness is not None:
-            self._tilt[key] = sim._tilt_stiffness
+        if sim.measured_tilt_stiffness is not None:
+            self._tilt[key] = sim.measured_tilt_stiffness
         sim.close()
 
     def close(self) -> None:

@@ -176,7 +176,6 @@ def test_replay_is_exact_and_null_effects_change_nothing(short_curb):
 @pytest.mark.slow
 def test_tilt_stiffness_probe_is_linear_and_the_effects_change_the_response(short_curb):
     k = short_curb.tilt_stiffness()
-    short_curb._tilt_stiffness = None
     k_half = short_curb.tilt_stiffness(2000.0)
     assert k == pytest.approx(k_half, rel=0.05)
     assert 1e5 < k < 5e6

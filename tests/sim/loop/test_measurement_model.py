@@ -148,6 +148,6 @@ def test_the_simulator_cache_keeps_the_most_recently_used_and_what_an_evicted_on
     cache.get(c)
     rebuilt = cache.get(a)
     assert rebuilt is not first and cache.settles == 6
-    assert rebuilt._tilt_stiffness == stiffness  # not probed again
+    assert rebuilt.measured_tilt_stiffness == stiffness  # not probed again
     assert rebuilt.run().accel_m_per_s2.shape[1] == 3
     cache.close()
