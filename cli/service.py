@@ -69,8 +69,12 @@ def _prepare_database(settings: Settings) -> None:
 
 
 def serve(
-    host: Annotated[str, typer.Option(help="address to listen on")] = "127.0.0.1",
-    port: Annotated[int, typer.Option(help="port", min=1, max=65535)] = 8000,
+    host: Annotated[
+        str, typer.Option(envvar="SCISSORLIFT_HOST", help="address to listen on")
+    ] = "127.0.0.1",
+    port: Annotated[
+        int, typer.Option(envvar="SCISSORLIFT_PORT", help="port", min=1, max=65535)
+    ] = 8000,
     workers: Annotated[int, typer.Option("--workers", help="local worker processes", min=0)] = 2,
     db: DbOption = None,
 ) -> None:

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import httpx
 from sqlalchemy import func, select
 
 from app.store import queue
@@ -48,3 +50,35 @@ def test_worker_command_runs_n_processes_and_stops_on_sigterm(store: Store):
             process.kill()
     with transaction(store.sessions) as s:
         assert s.scalar(select(func.count()).select_from(Worker)) == 0  # each one unregistered
+
+
+def test_serve_takes_its_port_from_the_environment_and_names_a_bad_one(tmp_path: Path):
+    """SCISSORLIFT_PORT / SCISSORLIFT_HOST are settings (app.settings): `serve` honours them
+    (until session 18 it listened on 8000 whatever the environment said); a flag still wins."""
+    from tests.app.serving import free_port
+
+    port = free_port()
+    env = {**os.environ, "SCISSORLIFT_PORT": str(port), "PYTHONUNBUFFERED": "1"}
+    env.pop("SCISSORLIFT_API_TOKEN", None)
+    command = [sys.executable, "-m", "cli.service", "serve", "--workers", "0", "--db",
+               f"sqlite:///{tmp_path / 'scissorlift.db'}"]  # fmt: skip
+    process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    try:
+        assert process.stdout is not None
+        assert f"http://127.0.0.1:{port}/" in process.stdout.readline()
+        deadline, status = time.monotonic() + 30, None
+        while status is None and time.monotonic() < deadline:
+            try:
+                status = httpx.get(f"http://127.0.0.1:{port}/api/limits", timeout=5).status_code
+            except httpx.TransportError:
+                time.sleep(0.2)
+        assert status == 200
+    finally:
+        process.terminate()
+        process.wait(30)
+    wide = {**env, "SCISSORLIFT_PORT": "70000", "COLUMNS": "200"}  # the message on one line
+    bad = subprocess.run(command, cwd=ROOT, env=wide, capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2
+    assert "'--port' (env var: 'SCISSORLIFT_PORT')" in bad.stderr, bad.stderr
+    assert "less than or equal to 65535" in bad.stderr, bad.stderr
