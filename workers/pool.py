@@ -1,7 +1,9 @@
 """Worker processes: `--concurrency N` processes, signals, schema check before work starts.
 
 SIGTERM (or SIGINT) once: finish the current job, then exit. A second signal, or `grace_s`
-elapsed after the first: give the current job back to the queue and exit.
+elapsed after the first: give the current job back to the queue and exit. Signals after that are
+ignored, so they cannot interrupt the release (the job would then wait for the stale-job requeue
+with one attempt more).
 """
 
 from __future__ import annotations
@@ -36,9 +38,11 @@ def run_worker(
         import sim.jobs  # noqa: F401 - import the physics before the first claim, not during it
     engine = make_engine(database_url)
     worker = Worker(make_sessionmaker(engine), config, runner)
-    signals = {"count": 0}
+    signals = {"count": 0, "shutting_down": False}
 
     def on_signal(signum: int, _frame: Any) -> None:
+        if signals["shutting_down"]:  # a third Ctrl-C must not interrupt the job's release
+            return
         signals["count"] += 1
         if signals["count"] == 1 and worker.current_job is not None:
             log.info(
@@ -47,6 +51,7 @@ def run_worker(
             signal.setitimer(signal.ITIMER_REAL, max(grace_s, 0.001))
         worker.stop.set()
         if signals["count"] > 1 or signum == signal.SIGALRM:
+            signals["shutting_down"] = True
             raise Shutdown
 
     for signum in (signal.SIGTERM, signal.SIGINT, signal.SIGALRM):

@@ -9,11 +9,11 @@ from collections import Counter
 from pathlib import Path
 
 import psycopg
-from sqlalchemy import select
+from sqlalchemy import func, select
 
 from app.store import sweeps
 from app.store.db import make_engine, make_sessionmaker, transaction
-from app.store.models import Job, Result
+from app.store.models import Job, Result, Worker
 from tests.app.conftest import Store
 from tests.app.fake_jobs import run_fake_job
 from workers.loop import WorkerConfig
@@ -111,6 +111,8 @@ def test_sigterm_lets_the_current_job_finish(store: Store, tmp_path: Path):
 
 
 def test_second_sigterm_releases_the_current_job(store: Store, tmp_path: Path):
+    """Two signals release the job; a stream of them (an impatient Ctrl-C, or two sent so close
+    that they merge into one) releases it too, and none interrupts the release."""
     log = tmp_path / "runs.log"
     sweep_id = submit(store, [1.0], {"sleep_s": 60, "log": str(log)})
     (process,) = start_workers(store.url, 1, FAST, runner=run_fake_job)
@@ -119,9 +121,16 @@ def test_second_sigterm_releases_the_current_job(store: Store, tmp_path: Path):
         time.sleep(0.05)
     process.terminate()
     time.sleep(0.3)
-    process.terminate()
+    deadline = time.monotonic() + 20
+    while process.is_alive() and time.monotonic() < deadline:
+        process.terminate()  # the second and every later one
+        time.sleep(0.005)
     process.join(20)
-    assert process.exitcode == 0
+    # 0, or SIGTERM's own exit if one lands after the worker's Python has finished (the
+    # interpreter's exit restores the default action); what counts is the store, below
+    assert process.exitcode in (0, -signal.SIGTERM), process.exitcode
+    with transaction(store.sessions) as s:
+        assert s.scalar(select(func.count()).select_from(Worker)) == 0  # finished: unregistered
     with transaction(store.sessions) as s:
         job = s.scalars(select(Job).where(Job.sweep_id == sweep_id)).one()
         assert (job.status, job.attempts, job.worker_id) == ("queued", 0, None)
