@@ -111,16 +111,19 @@ def test_heartbeat_keeps_a_job_and_counts_live_workers(store: Store):
     submit(store, [1.0])
     job = claim(store, "w1")
     assert job is not None
-    time.sleep(0.3)
+    # A 1 s window with 1.2 s waits: the check after the heartbeat is stale without it, and a
+    # stall of up to 1 s on a loaded machine between the two transactions cannot fail it (a
+    # 0.25 s window could).
+    time.sleep(1.2)
     with transaction(store.sessions, write=True) as s:
         queue.heartbeat(s, "w1", job.id)
     with transaction(store.sessions, write=True) as s:
-        assert queue.live_workers(s, 0.25) == 1
-        assert queue.requeue_stale(s, 0.25) == 0
-    time.sleep(0.3)
+        assert queue.live_workers(s, 1.0) == 1
+        assert queue.requeue_stale(s, 1.0) == 0
+    time.sleep(1.2)
     with transaction(store.sessions, write=True) as s:
-        assert queue.live_workers(s, 0.25) == 0
-        assert queue.requeue_stale(s, 0.25) == 1
+        assert queue.live_workers(s, 1.0) == 0
+        assert queue.requeue_stale(s, 1.0) == 1
     assert count(store, Worker) == 0
 
 
