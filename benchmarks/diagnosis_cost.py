@@ -74,15 +74,16 @@ def main() -> None:
             path = synthesize("curb", args.effect, args.seed, Path(tmp), duration_s=args.duration)
         dataset = load_dataset(path)
 
-        requested: collections.Counter[str] = collections.Counter()
-        built: collections.Counter[str] = collections.Counter()
+        # by time step (the fit's and the corrections' finer ones), then parameter hash
+        Counts = collections.defaultdict[float, collections.Counter[str]]
+        requested: Counts = collections.defaultdict(collections.Counter)
+        built: Counts = collections.defaultdict(collections.Counter)
         get = simulate.SimulatorCache.get
 
         def counting_get(self: simulate.SimulatorCache, params):  # type: ignore[no-untyped-def]
-            key = f"{self.dt:g} s {params.hash}"  # the fit's step and the corrections' finer ones
-            requested[key] += 1
+            requested[self.dt][params.hash] += 1
             if params.hash not in self._sims:
-                built[key] += 1
+                built[self.dt][params.hash] += 1
             return get(self, params)
 
         simulate.SimulatorCache.get = counting_get  # type: ignore[method-assign]
@@ -99,10 +100,9 @@ def main() -> None:
           f"{[s['effect'] for s in report['selected']]}")  # fmt: skip
     print(f"wall under the profiler {wall_s:.1f} s, simulations "
           f"{report['after']['metrics'].get('simulations')}")  # fmt: skip
-    for dt in sorted({k.split(" s ")[0] for k in requested}, key=float, reverse=True):
-        asked = {k: n for k, n in requested.items() if k.startswith(f"{dt} s ")}
-        made = {k: n for k, n in built.items() if k.startswith(f"{dt} s ")}
-        print(f"settled simulators at {dt} s: {sum(asked.values())} asked for, {len(asked)} "
+    for dt in sorted(requested, reverse=True):
+        asked, made = requested[dt], built[dt]
+        print(f"settled simulators at {dt:g} s: {sum(asked.values())} asked for, {len(asked)} "
               f"distinct parameter sets, {sum(made.values())} built "
               f"({sum(made.values()) - len(made)} rebuilt after eviction)")  # fmt: skip
     print(f"{'stage':44s} {'cum s':>8s} {'share':>6s} {'calls':>9s}")

@@ -16,7 +16,8 @@ from pathlib import Path
 import httpx
 
 ROOT = Path(__file__).resolve().parents[2]
-SERVED: dict[str, tuple[int, Path]] = {}  # base URL -> pid of its `serve` process, its database
+# base URL -> pid of its `serve` process, its database, how many workers it was started with
+SERVED: dict[str, tuple[int, Path, int]] = {}
 
 
 def free_port() -> int:
@@ -50,7 +51,7 @@ def serving(db_dir: Path, workers: int = 2, wait_s: float = 30.0) -> Iterator[st
                 except httpx.TransportError:
                     pass
                 time.sleep(0.2)
-        SERVED[base] = (serve.pid, db_dir / "scissorlift.db")
+        SERVED[base] = (serve.pid, db_dir / "scissorlift.db", workers)
         yield base
     finally:
         SERVED.pop(base, None)
@@ -61,7 +62,7 @@ def serving(db_dir: Path, workers: int = 2, wait_s: float = 30.0) -> Iterator[st
 def worker_pids(base: str) -> list[int]:
     """The pids of the worker processes `serve` at `base` spawned (its children running
     multiprocessing's spawn_main; not its resource tracker)."""
-    (parent, _), pids = SERVED[base], []
+    (parent, _, _), pids = SERVED[base], []
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
@@ -74,12 +75,13 @@ def worker_pids(base: str) -> list[int]:
 
 
 @contextmanager
-def workers_held(base: str, workers: int = 2, wait_s: float = 10.0) -> Iterator[None]:
+def workers_held(base: str, wait_s: float = 10.0) -> Iterator[None]:
     """Freeze `serve`'s workers (SIGSTOP) for the block, so a test can see work queued and not yet
     started whatever the machine's speed; SIGCONT after it, also on failure.
 
     A worker frozen inside a write transaction would hold SQLite's write lock and block the API:
     the workers are frozen only at a moment the test itself can take that lock (and let it go)."""
+    _, database, workers = SERVED[base]
     pids = worker_pids(base)
     assert len(pids) == workers, pids
     deadline = time.monotonic() + wait_s
@@ -87,7 +89,7 @@ def workers_held(base: str, workers: int = 2, wait_s: float = 10.0) -> Iterator[
         for pid in pids:
             os.kill(pid, signal.SIGSTOP)
         try:
-            with closing(sqlite3.connect(SERVED[base][1], timeout=0, isolation_level=None)) as db:
+            with closing(sqlite3.connect(database, timeout=0, isolation_level=None)) as db:
                 db.execute("BEGIN IMMEDIATE")
                 db.execute("ROLLBACK")
             break
