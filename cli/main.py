@@ -1,4 +1,5 @@
-"""The `scissorlift` command line: model checks (cg, response); cli.service adds the service."""
+"""The `scissorlift` command line: model checks (cg, response, modes); cli.service adds the
+service."""
 
 from __future__ import annotations
 
@@ -154,6 +155,74 @@ def response(
     table.add_column("value", justify="right")
     for k, v in metrics.items():
         table.add_row(k, "-" if v is None else f"{v:.4g}")
+    console.print(table)
+
+
+@app.command()
+def modes(
+    ratio: Annotated[float, typer.Option(help="stiffness ratio (eq. 27)")] = 1.0,
+    height: Annotated[float, typer.Option(help="platform height, m")] = 5.8,
+    unloaded: Annotated[bool, typer.Option(help="without the platform loads")] = False,
+    count: Annotated[int, typer.Option(help="how many modes, lowest first (1..12)")] = 6,
+    time_step: Annotated[float, typer.Option(help="time step of the settling, s")] = 1e-3,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+) -> None:
+    """The settled lift's lowest modes, tyres held (the tilt table's high friction).
+
+    From a linearisation of the force elements on two rigid bodies, base and stack (sim.modes):
+    roll = antisymmetric about the lift's XZ plane (roll, sway, yaw), pitch = symmetric (pitch,
+    bounce, surge). The scissor's bounce on the actuator (~5.5 Hz) is not among them."""
+    from sim.assembly import settled_lift
+    from sim.limits import MODE_COUNT, STIFFNESS_RATIO, TIME_STEP_S
+    from sim.modes import rigid_stack_modes
+    from sim.params import LiftParams
+    from sim.provenance import provenance
+    from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
+
+    try:
+        STIFFNESS_RATIO.check("ratio", ratio)
+        PLATFORM_HEIGHT_M.check("height", height)
+        MODE_COUNT.check("count", count)
+        TIME_STEP_S.check("time_step", time_step)
+        params = LiftParams.default().with_overrides(
+            {
+                "stiffness_ratio": ratio,
+                "loads_on": not unloaded,
+                "road_friction_override": HIGH_ROAD_FRICTION,
+                "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
+            }
+        )
+    except InputError as err:
+        _fail(err)
+    model = settled_lift(params, height, time_step)
+    lin = rigid_stack_modes(model)
+    reached = model.platform_height()
+    model.close()
+    rows = [
+        {
+            "frequency_hz": round(m.frequency_hz, 5),
+            "kind": m.kind,
+            "antisymmetric_share": round(m.antisymmetric_share, 4),
+        }
+        for m in lin.modes[:count]
+    ]
+    if as_json:
+        prov = provenance(params, time_step, platform_height_m=height, unloaded=unloaded)
+        doc = {
+            "stiffness_ratio": ratio,
+            "platform_height_m": round(reached, 5),
+            "modes": rows,
+            "residual_force_N": round(lin.residual_force_N, 3),
+            "provenance": prov,
+        }
+        typer.echo(json.dumps(doc, indent=2))
+        return
+    load = "unloaded" if unloaded else "rated load"
+    table = Table(title=f"Modes at {height:g} m, {load}, SR {ratio:g}, tyres held")
+    for col in ("mode", "frequency Hz", "kind", "antisymmetric share"):
+        table.add_column(col, justify="right")
+    for i, m in enumerate(lin.modes[:count], 1):
+        table.add_row(str(i), f"{m.frequency_hz:.3f}", m.kind, f"{m.antisymmetric_share:.2f}")
     console.print(table)
 
 

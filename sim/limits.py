@@ -58,5 +58,6 @@ MANIKIN_MASS = Range(40.0, 150.0, "kg")
 ABSORBER_FORCE_N = Range(1.0e3, 2.0e4, "N")
 RATIOS_PER_SWEEP = Range(1, 60)
 SWEEPS_PER_BATCH = Range(1, 50)
+MODE_COUNT = Range(1, 12)  # `scissorlift modes`: two rigid bodies have twelve
 SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
 RESPONSE_TESTS = ("curb", "pothole")

@@ -69,3 +69,27 @@ def test_a_command_prints_nothing_but_its_output():
     assert out.returncode == 0
     assert out.stderr == ""
     json.loads(out.stdout)
+
+
+def test_modes_json_lists_the_lowest_roll_and_pitch_with_provenance():
+    out = run("modes", "--ratio", "1", "--count", "4", "--json")
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert len(doc["modes"]) == 4
+    frequencies = [m["frequency_hz"] for m in doc["modes"]]
+    assert frequencies == sorted(frequencies)
+    assert [m["kind"] for m in doc["modes"][:2]] == ["roll", "pitch"]
+    assert 0.7 < frequencies[0] < 0.9 and 1.0 < frequencies[1] < 1.2  # tests/sim/test_modes.py
+    assert doc["residual_force_N"] < 50.0
+    assert doc["provenance"]["params"]["stiffness_ratio"] == 1.0
+    assert {"params_hash", "time_step_s", "engine", "code_version"} <= set(doc["provenance"])
+
+
+@pytest.mark.parametrize(
+    ("args", "field", "allowed"),
+    [(["--ratio", "30"], "ratio", "0.05..20"), (["--count", "13"], "count", "1..12")],
+)
+def test_modes_rejects_bad_input_naming_the_field(args, field, allowed):
+    out = run("modes", *args)
+    assert out.returncode == 2
+    assert f"{field}=" in out.stdout + out.stderr and allowed in out.stdout + out.stderr
