@@ -83,11 +83,18 @@ def rigid_bodies(model: LiftModel) -> tuple[Body, Body]:
 
 def _add(Q: np.ndarray, body: int, f: np.ndarray, at: np.ndarray, cm: np.ndarray) -> None:
     """A force f at world point `at` on body 0 (base) or 1 (stack): its generalised force."""
-    Q[6 * body : 6 * body + 3] += f
-    Q[6 * body + 3 : 6 * body + 6] += np.cross(at - cm, f)
+    i = 6 * body
+    rx, ry, rz = at[0] - cm[0], at[1] - cm[1], at[2] - cm[2]
+    fx, fy, fz = f[0], f[1], f[2]
+    Q[i] += fx
+    Q[i + 1] += fy
+    Q[i + 2] += fz
+    Q[i + 3] += ry * fz - rz * fy  # (at - cm) x f, written out: np.cross was 60 % of the time
+    Q[i + 4] += rz * fx - rx * fz
+    Q[i + 5] += rx * fy - ry * fx
 
 
-class _Forces:
+class TwoBodyForces:
     """The generalised forces (each body's net force and moment about its CM) of gravity and of
     every element between base, stack and road, as the model applies them, as a function of the
     twelve displacements from the settled state. Forces, not a potential: the stick anchor
@@ -114,7 +121,13 @@ class _Forces:
         self.roller_stack = [Ro0 @ np.array(r) + co - stack.cm_m for r in model.roller1_local]
         self.wheel_base = [self.Rb0 @ np.array(r) + cb - base.cm_m for r in model.wheel_local]
         self.anchors = [None if a is None else np.array(a) for a in model.stick_anchor]
-        self.g = np.array(model.gravity)
+        self.g = np.array(model.gravity)  # may be set: the tilt table turns gravity (sim.statics)
+        self.push = np.zeros(3)  # may be set: a world force on the stack at the point below
+        self.push_at = np.zeros(3)  # stack-fixed, as an offset from its CM at rest
+
+    def stack_point(self, world_point: np.ndarray) -> np.ndarray:
+        """A world point at rest as the stack-fixed offset `push_at` takes it."""
+        return np.asarray(world_point, float) - self.stack.cm_m
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
         m, base, stack = self.model, self.base, self.stack
@@ -125,6 +138,8 @@ class _Forces:
         Q = np.zeros(12)
         Q[0:3] += base.mass_kg * self.g
         Q[6:9] += stack.mass_kg * self.g
+        if self.push.any():
+            _add(Q, 1, self.push, cs + rs @ self.push_at, cs)
         # bushings (LiftModel._bushings): f = -R_b K R_b^T (p_inner1 - p_base), both bodies
         # pushed at the inner frame's point; the small-angle torque -K_rot a on each of the two
         k = np.array(m.bushing_k)
@@ -155,22 +170,46 @@ class _Forces:
             )
             _add(Q, 1, fn * Rb[:, 2], rc, cs)
             _add(Q, 0, -fn * Rb[:, 2], rc, cb)
-        # wheels on the terrain (LiftModel._wheels), tyres held by their stick anchors
-        law = m.wheel_law
-        for r_w, anchor in zip(self.wheel_base, self.anchors, strict=True):
-            centre = cb + rb @ r_w
-            contacts = m.road.wheel_contacts(tuple(centre), tuple(Rb[:, 1]), m.wheel_radius)
-            for j, (pen, n_, pt_) in enumerate(contacts):
-                n, pt = np.array(n_), np.array(pt_)
-                f = law.k * pen**law.exponent * n
-                if j == 0 and anchor is not None and m.stick_k > 0.0:
-                    u = pt - anchor
-                    f -= m.stick_k * (u - (u @ n) * n)
-                _add(Q, 0, f, pt, cb)
+        for _wheel, _fn, f, pt in self._wheel_forces(cb, rb):
+            _add(Q, 0, f, pt, cb)
         return Q
 
+    def _wheel_forces(
+        self, cb: np.ndarray, rb: np.ndarray
+    ) -> list[tuple[int, float, np.ndarray, np.ndarray]]:
+        """(wheel, normal force, force, point) of every wheel-road contact (LiftModel._wheels),
+        the tyres held by their stick anchors up to mu N; a sliding anchor's force is capped,
+        not dragged (the loading paths here are monotonic)."""
+        m, law = self.model, self.model.wheel_law
+        axle = tuple((rb @ self.Rb0)[:, 1])
+        out = []
+        for i, (r_w, anchor) in enumerate(zip(self.wheel_base, self.anchors, strict=True)):
+            centre = cb + rb @ r_w
+            contacts = m.road.wheel_contacts(tuple(centre), axle, m.wheel_radius)
+            for j, (pen, n_, pt_) in enumerate(contacts):
+                n, pt = np.array(n_), np.array(pt_)
+                fn = law.k * pen**law.exponent
+                f = fn * n
+                if j == 0 and anchor is not None and m.stick_k > 0.0:
+                    u = pt - anchor
+                    ft = -m.stick_k * (u - (u @ n) * n)
+                    size = float(np.linalg.norm(ft))
+                    if size > law.mu_static * fn:
+                        ft *= law.mu_static * fn / size
+                    f += ft
+                out.append((i, fn, f, pt))
+        return out
 
-def _stiffness(forces: _Forces, h: float = STEP) -> tuple[np.ndarray, np.ndarray]:
+    def wheel_normal_N(self, q: np.ndarray) -> np.ndarray:
+        """Each wheel's normal load (fl, fr, rl, rr) at the displacements q."""
+        rb = Rotation.from_rotvec(q[3:6]).as_matrix()
+        loads = np.zeros(4)
+        for i, fn, _f, _pt in self._wheel_forces(self.base.cm_m + q[0:3], rb):
+            loads[i] += fn
+        return loads
+
+
+def _stiffness(forces: TwoBodyForces, h: float = STEP) -> tuple[np.ndarray, np.ndarray]:
     """The generalised forces at rest and K = -dQ/dq by central differences (at an equilibrium
     the rotation vector's parametrisation does not enter K: it multiplies Q, which is zero)."""
     eye = np.eye(12) * h
@@ -192,7 +231,7 @@ def rigid_stack_modes(model: LiftModel) -> Linearisation:
     state. The net generalised force at that state is returned as a check that it is an
     equilibrium of the same forces: a few newtons against the ~14 kN the wheels carry."""
     base, stack = rigid_bodies(model)
-    residual, K = _stiffness(_Forces(model, base, stack))
+    residual, K = _stiffness(TwoBodyForces(model, base, stack))
     M = np.zeros((12, 12))
     M[0:3, 0:3], M[3:6, 3:6] = base.mass_kg * np.eye(3), base.inertia_kg_m2
     M[6:9, 6:9], M[9:12, 9:12] = stack.mass_kg * np.eye(3), stack.inertia_kg_m2

@@ -13,9 +13,12 @@ import sys
 
 import pytest
 
+from sim import statics
+from sim.assembly import settled_lift
 from sim.limits import InputError
-from sim.scenarios import run_threshold
-from sim.scenarios.common import Options
+from sim.params import LiftParams
+from sim.scenarios import lateral, run_threshold
+from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M, Options
 from tests.sim.scenario_runs import RATIOS, threshold
 
 pytestmark = pytest.mark.slow
@@ -133,6 +136,28 @@ def test_lateral_force_and_tilt_share_the_roll_compliance() -> None:
         math.tan(math.radians(tilt["threshold"])) / math.tan(math.radians(tilt["iso16368_rigid"]))
     )
     assert ratio_ours == pytest.approx(1.0, abs=0.06)
+
+
+@pytest.mark.parametrize("ratio", [0.2, 1.0, 10.0])
+def test_tilt_and_lateral_ramps_read_the_static_lift_off(ratio: float) -> None:
+    """The ramp readings against the lift-off of a march through static equilibria of the
+    two-rigid-body model (sim.statics): no joint, solver, time step, damping or ramp rate. Within
+    0.5 %; at SR 1 the coarse lateral ramp (25 N/s) reads 666.0 N, 0.7 % above the static
+    661.5 N, and would fail it."""
+    params = LiftParams.default().with_overrides(
+        {
+            "stiffness_ratio": ratio,
+            "road_friction_override": HIGH_ROAD_FRICTION,
+            "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
+        }
+    )
+    model = settled_lift(params, 5.8, 1e-3)
+    tilt = statics.tilt_lift_off_deg(model)
+    x, y, above = lateral.force_point(params)
+    push = statics.lateral_lift_off_n(model, model.platform_point_local(x, y, above))
+    model.close()
+    assert tilt.threshold == pytest.approx(threshold("tilt", ratio)["threshold"], rel=0.005)
+    assert push.threshold == pytest.approx(threshold("lateral", ratio)["threshold"], rel=0.005)
 
 
 # --------------------------------------------------------------------------- curb
