@@ -120,7 +120,7 @@ def tilt_lift_off_deg(model: LiftModel, tol_deg: float = 1e-3) -> StaticLiftOff:
     which the settled, tyre-held lift's +Y wheels unload."""
     forces = _forces(model)
     g = model.params.gravity
-    rigid = iso16368.slope_overturning_deg(model.params)
+    rigid = iso16368.slope_overturning_deg(model.params, model.platform_height())
 
     def tilt(angle_deg: float) -> None:
         a = math.radians(angle_deg)
