@@ -45,7 +45,7 @@ ANTISYMMETRIC = (1, 3, 5, 7, 9, 11)  # sway, roll, yaw of base then stack (y, rx
 class Mode:
     frequency_hz: float
     antisymmetric_share: float  # 1: roll, sway, yaw (antisymmetric about XZ); 0: pitch, bounce
-    shape: tuple[float, ...]  # base (dx, dy, dz, rx, ry, rz), then stack, mass-normalised
+    shape: tuple[float, ...]  # base (dx, dy, dz, rx, ry, rz), then stack; unit length
 
     @property
     def kind(self) -> str:
@@ -239,7 +239,8 @@ def rigid_stack_modes(model: LiftModel) -> Linearisation:
     modes = []
     for k in np.argsort(w2.real):
         v = vecs[:, k].real
-        share = float(np.linalg.norm(v[list(ANTISYMMETRIC)]) / np.linalg.norm(v))
+        v = v / np.linalg.norm(v)
+        share = float(np.linalg.norm(v[list(ANTISYMMETRIC)]))
         f = float(np.sqrt(max(w2[k].real, 0.0)) / (2 * np.pi))
         modes.append(Mode(f, share, tuple(float(x) for x in v)))
     return Linearisation(modes, float(np.max(np.abs(residual))))
