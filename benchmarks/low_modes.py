@@ -21,43 +21,14 @@ import argparse
 import time
 from typing import Any
 
-import numpy as np
-
-from sim import analysis
 from sim.assembly import settled_lift
-from sim.model import ExternalLoad, LiftModel
-from sim.modes import rigid_stack_modes
+from sim.model import LiftModel
+from sim.modes import free_decay_hz, held_params, rigid_stack_modes
 from sim.params import LiftParams
-from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
-
-DT = 1e-3
-HELD = {
-    "road_friction_override": HIGH_ROAD_FRICTION,
-    "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
-}
 
 
 def held_lift(overrides: dict[str, Any]) -> LiftModel:
-    return settled_lift(LiftParams.default().with_overrides({**HELD, **overrides}), 5.8, DT)
-
-
-def free_decay_hz(model: LiftModel, axis: int, guess_hz: float, record_s: float) -> float:
-    t0 = model.t
-    push = (300.0, 0.0, 0.0) if axis == 0 else (0.0, 300.0, 0.0)
-    still = (0.0, 0.0, 0.0)
-    model.external_loads[:] = [
-        ExternalLoad((0.0, 0.0, 1.0), lambda t: push if t < t0 + 0.2 else still)
-    ]
-    times, xs = [], []
-    for i in range(int(record_s / DT)):
-        model.step()
-        if i % 5 == 0:
-            times.append(model.t - t0)
-            xs.append(model.platform_state().c[axis])
-    t, x = np.array(times), np.array(xs)
-    keep = t > 0.5
-    f = analysis.dominant_frequency(x[keep], 200.0, (0.5 * guess_hz, 1.5 * guess_hz))
-    return analysis.damped_sine_fit(t[keep], x[keep], f)["frequency_hz"]
+    return settled_lift(held_params(overrides), 5.8, 1e-3)
 
 
 def main() -> None:

@@ -174,24 +174,15 @@ def modes(
     bounce, surge). The scissor's bounce on the actuator (~5.5 Hz) is not among them."""
     from sim.assembly import settled_lift
     from sim.limits import MODE_COUNT, STIFFNESS_RATIO, TIME_STEP_S
-    from sim.modes import rigid_stack_modes
-    from sim.params import LiftParams
+    from sim.modes import held_params, rigid_stack_modes
     from sim.provenance import provenance
-    from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
 
     try:
         STIFFNESS_RATIO.check("ratio", ratio)
         PLATFORM_HEIGHT_M.check("height", height)
         MODE_COUNT.check("count", count)
         TIME_STEP_S.check("time_step", time_step)
-        params = LiftParams.default().with_overrides(
-            {
-                "stiffness_ratio": ratio,
-                "loads_on": not unloaded,
-                "road_friction_override": HIGH_ROAD_FRICTION,
-                "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
-            }
-        )
+        params = held_params({"stiffness_ratio": ratio, "loads_on": not unloaded})
     except InputError as err:
         _fail(err)
     model = settled_lift(params, height, time_step)

@@ -27,11 +27,15 @@ the structure's damping ratio is ~0.02 (log decrement 0.13), which moves a frequ
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.linalg import eig
 from scipy.spatial.transform import Rotation
+
+from sim import analysis
+from sim.params import LiftParams
+from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
 
 if TYPE_CHECKING:
     from sim.model import LiftModel
@@ -244,3 +248,42 @@ def rigid_stack_modes(model: LiftModel) -> Linearisation:
         f = float(np.sqrt(max(w2[k].real, 0.0)) / (2 * np.pi))
         modes.append(Mode(f, share, tuple(float(x) for x in v)))
     return Linearisation(modes, float(np.max(np.abs(residual))))
+
+
+def held_params(overrides: dict[str, Any] | None = None) -> LiftParams:
+    """The default parameters with the tyres held as on the tilt table (friction 1.0 and a stick
+    anchor per tyre), which the modes assume, and any overrides."""
+    held = {
+        "road_friction_override": HIGH_ROAD_FRICTION,
+        "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
+    }
+    return LiftParams.default().with_overrides({**held, **(overrides or {})})
+
+
+def free_decay_hz(
+    model: LiftModel, axis: int, guess_hz: float, record_s: float = 16.0, push_n: float = 300.0
+) -> float:
+    """The multibody's own frequency, to set beside a linearised one: the platform CM's sway
+    (axis 1) or surge (axis 0) after a 0.2 s push at the platform, read by a damped-sine fit
+    from 0.5 s on (the fit settles to 1 % from ~12 s at the lowest mode, 0.43 Hz at SR 0.2).
+    The push replaces the model's external loads."""
+    from sim.model import ExternalLoad
+
+    t0 = model.t
+    push = (push_n, 0.0, 0.0) if axis == 0 else (0.0, push_n, 0.0)
+    still = (0.0, 0.0, 0.0)
+    model.external_loads[:] = [
+        ExternalLoad((0.0, 0.0, 1.0), lambda t: push if t < t0 + 0.2 else still)
+    ]
+    every = max(1, int(round(0.005 / model.dt)))  # 200 Hz
+    times, xs = [], []
+    for i in range(int(round(record_s / model.dt))):
+        model.step()
+        if i % every == 0:
+            times.append(model.t - t0)
+            xs.append(model.platform_state().c[axis])
+    t, x = np.array(times), np.array(xs)
+    keep = t > 0.5
+    fs = 1.0 / (t[1] - t[0])
+    f = analysis.dominant_frequency(x[keep], fs, (0.5 * guess_hz, 1.5 * guess_hz))
+    return analysis.damped_sine_fit(t[keep], x[keep], f)["frequency_hz"]

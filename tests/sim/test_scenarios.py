@@ -16,9 +16,9 @@ import pytest
 from sim import statics
 from sim.assembly import settled_lift
 from sim.limits import InputError
-from sim.params import LiftParams
+from sim.modes import held_params
 from sim.scenarios import lateral, run_threshold
-from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M, Options
+from sim.scenarios.common import Options
 from tests.sim.scenario_runs import RATIOS, threshold
 
 pytestmark = pytest.mark.slow
@@ -144,13 +144,7 @@ def test_tilt_and_lateral_ramps_read_the_static_lift_off(ratio: float) -> None:
     two-rigid-body model (sim.statics): no joint, solver, time step, damping or ramp rate. Within
     0.5 %; at SR 1 the coarse lateral ramp (25 N/s) reads 666.0 N, 0.7 % above the static
     661.5 N, and would fail it."""
-    params = LiftParams.default().with_overrides(
-        {
-            "stiffness_ratio": ratio,
-            "road_friction_override": HIGH_ROAD_FRICTION,
-            "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
-        }
-    )
+    params = held_params({"stiffness_ratio": ratio})  # as the tilt and lateral scenarios hold
     model = settled_lift(params, 5.8, 1e-3)
     tilt = statics.tilt_lift_off_deg(model)
     x, y, above = lateral.force_point(params)
