@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 from typing import Annotated, Any
 
-import httpx
+import httpx2
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -163,12 +163,12 @@ sweep_app = typer.Typer(
 )
 
 
-def _client(server: str, token: str | None) -> httpx.Client:
+def _client(server: str, token: str | None) -> httpx2.Client:
     headers = {"Authorization": f"Bearer {token}"} if token else {}
-    return httpx.Client(base_url=server.rstrip("/"), headers=headers, timeout=30)
+    return httpx2.Client(base_url=server.rstrip("/"), headers=headers, timeout=30)
 
 
-def _checked(response: httpx.Response) -> Any:
+def _checked(response: httpx2.Response) -> Any:
     if response.status_code >= 400:
         try:
             detail = response.json().get("detail")
@@ -205,7 +205,7 @@ def sweep_submit(
             _wait(client, [s["id"] for s in sweeps])
 
 
-def _wait(client: httpx.Client, sweep_ids: list[int], poll_s: float = 1.0) -> None:
+def _wait(client: httpx2.Client, sweep_ids: list[int], poll_s: float = 1.0) -> None:
     columns = (
         TextColumn("sweep {task.fields[sweep_id]}"),
         BarColumn(),

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from contextlib import closing, contextmanager
 from pathlib import Path
 
-import httpx
+import httpx2
 
 ROOT = Path(__file__).resolve().parents[2]
 # base URL -> pid of its `serve` process, its database, how many workers it was started with
@@ -42,13 +42,13 @@ def serving(db_dir: Path, workers: int = 2, wait_s: float = 30.0) -> Iterator[st
     try:
         assert serve.stdout is not None
         assert f"{base}/" in serve.stdout.readline()
-        with httpx.Client(base_url=base, timeout=30) as client:
+        with httpx2.Client(base_url=base, timeout=30) as client:
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline:
                 try:
                     if client.get("/api/health").json()["live_workers"] == workers:
                         break
-                except httpx.TransportError:
+                except httpx2.TransportError:
                     pass
                 time.sleep(0.2)
         SERVED[base] = (serve.pid, db_dir / "scissorlift.db", workers)

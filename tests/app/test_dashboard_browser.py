@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import httpx
+import httpx2
 import pytest
 
 from tests.app.serving import serving, workers_held
@@ -168,7 +168,7 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
     page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
-    with httpx.Client(base_url=served, timeout=30) as api:
+    with httpx2.Client(base_url=served, timeout=30) as api:
         before = len(api.get("/api/sweeps").json())
         for path, bodies, check in [
             ("/api/sweeps", BAD_SWEEPS, "validateSweep"),
@@ -270,7 +270,7 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     live.close()
     screenshot(page, tmp_path, "dashboard-list.png")
 
-    with httpx.Client(base_url=served, timeout=30) as api:
+    with httpx2.Client(base_url=served, timeout=30) as api:
         results = api.get(f"/api/sweeps/{sweep_id}/results").json()
     assert [r["stiffness_ratio"] for r in results] == [0.2, 0.437, 0.956, 2.09, 4.57, 10]
     assert all(r["success"] and r["unit"] == "deg" for r in results), results
@@ -363,7 +363,7 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     screenshot(page, tmp_path, "dashboard-overlay.png")
 
     # A run page: the curb run's three accelerations with frequency and log decrement marked.
-    with httpx.Client(base_url=served, timeout=30) as api:
+    with httpx2.Client(base_url=served, timeout=30) as api:
         runs = api.get(f"/api/sweeps/{curb}/results").json()
         (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
     marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)

@@ -6,7 +6,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-import httpx
+import httpx2
 import pytest
 import typer
 from typer.testing import CliRunner
@@ -32,7 +32,7 @@ def served(tmp_path: Path) -> Iterator[str]:
 
 
 def run_sweep(base: str, body: dict, timeout_s: float) -> tuple[int, list[dict]]:
-    with httpx.Client(base_url=base, timeout=30) as client:
+    with httpx2.Client(base_url=base, timeout=30) as client:
         created = client.post("/api/sweeps", json=body)
         assert created.status_code == 201, created.text
         sweep_id = created.json()["id"]
@@ -80,7 +80,7 @@ def test_serve_runs_real_response_simulations_with_time_series(served: str):
     assert all(r["success"] and r["has_timeseries"] for r in results)
     assert frequencies[1] > frequencies[0]  # stiffer bushings: higher pitch frequency
     assert results[0]["provenance"]["params"]
-    with httpx.Client(base_url=served) as client:
+    with httpx2.Client(base_url=served) as client:
         series = client.get(f"/api/results/{results[0]['result_id']}/timeseries").json()
     assert series["columns"][0] == "t_s" and len(series["data"]) > 100
     assert len(cli_results(served, sweep_id)) == 3

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-import httpx
+import httpx2
 from sqlalchemy import func, select
 
 from app.store import queue
@@ -70,8 +70,8 @@ def test_serve_takes_its_port_from_the_environment_and_names_a_bad_one(tmp_path:
         deadline, status = time.monotonic() + 30, None
         while status is None and time.monotonic() < deadline:
             try:
-                status = httpx.get(f"http://127.0.0.1:{port}/api/limits", timeout=5).status_code
-            except httpx.TransportError:
+                status = httpx2.get(f"http://127.0.0.1:{port}/api/limits", timeout=5).status_code
+            except httpx2.TransportError:
                 time.sleep(0.2)
         assert status == 200
     finally:
