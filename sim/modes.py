@@ -14,6 +14,8 @@ step) enters this linearisation:
   tangential road friction is viscous at rest and the lift has no sway or surge stiffness);
 - the two bushings (eq. 14, id 6), translational and rotational;
 - the two outer-frame-1 rollers on the base track (id 4, IMPACT) and their hold-down;
+- the stop at stowed (the platform's rear pin on the chassis), which only the stowed lift
+  touches;
 - gravity.
 
 The stiffness matrix is minus the derivative of the generalised forces (each body's net force
@@ -118,6 +120,8 @@ class TwoBodyForces:
         cb, self.Rb0 = frame(BASE)
         ci, self.Ri0 = frame("inner_scissor_frame_1")
         co, Ro0 = frame("outer_scissor_frame_1")
+        cp, Rp0 = frame("main_platform_and_extension")
+        self.stop_stack = Rp0 @ np.array(model.platform_pin_local) + cp - stack.cm_m
         self.bushing_stack = [
             self.Ri0 @ np.array(r) + ci - stack.cm_m for r in model.bushing_inner1
         ]
@@ -174,6 +178,13 @@ class TwoBodyForces:
             )
             _add(Q, 1, fn * Rb[:, 2], rc, cs)
             _add(Q, 0, -fn * Rb[:, 2], rc, cb)
+        # the stop at stowed: the platform's rear pin on the chassis (LiftModel._stowed_stop)
+        pin = cs + rs @ self.stop_stack
+        pen = m.stop_z_base - (Rb.T @ (pin - cb))[2]
+        if pen > 0.0:
+            f = m.stop_k * pen * Rb[:, 2]
+            _add(Q, 1, f, pin, cs)
+            _add(Q, 0, -f, pin, cb)
         for _wheel, _fn, f, pt in self._wheel_forces(cb, rb):
             _add(Q, 0, f, pt, cb)
         return Q

@@ -32,3 +32,12 @@ def test_roll_and_pitch_modes_equal_the_two_rigid_body_linearisation(ratio: floa
     model.close()
     assert math.isclose(roll_hz, roll.frequency_hz, rel_tol=0.015), (roll_hz, roll.frequency_hz)
     assert math.isclose(pitch_hz, pitch.frequency_hz, rel_tol=0.015), (pitch_hz, pitch.frequency_hz)
+
+
+def test_the_stowed_lift_rests_on_its_stop_in_the_linearisation():
+    """Stowed, the platform rests on the chassis (the stop at stowed), which the linearisation
+    must hold too: without it the settled state is 4695 N out of balance."""
+    model = settled_lift(held_params(), 0.998, 1e-3)
+    lin = rigid_stack_modes(model)
+    model.close()
+    assert lin.residual_force_N < 50.0
