@@ -171,7 +171,9 @@ def modes(
 
     From a linearisation of the force elements on two rigid bodies, base and stack (sim.modes):
     roll = antisymmetric about the lift's XZ plane (roll, sway, yaw), pitch = symmetric (pitch,
-    bounce, surge). The scissor's bounce on the actuator (~5.5 Hz) is not among them."""
+    bounce, surge). The scissor's bounce on the actuator (~5.5 Hz at full height) is not among
+    them, so the pitch is as good as it is far below that bounce: within 1 % of the multibody at
+    5.8 m, 1.7 % at 3.0 m, 9.6 % stowed (docs/model.md, "The low modes, two ways")."""
     from sim.assembly import settled_lift
     from sim.limits import MODE_COUNT, STIFFNESS_RATIO, TIME_STEP_S
     from sim.modes import held_params, rigid_stack_modes
