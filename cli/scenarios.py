@@ -60,7 +60,13 @@ def register(app: typer.Typer) -> None:
     def threshold(
         scenario: Annotated[str, typer.Argument(help="one of " + ", ".join(SCENARIOS))],
         ratio: Annotated[float, typer.Option(help="stiffness ratio (thesis eq. 27)")] = 1.0,
-        resolution: Annotated[str, typer.Option(help="coarse, normal or fine")] = "normal",
+        resolution: Annotated[
+            str,
+            typer.Option(
+                help="coarse (a quick look: tilt up to 2.5 %, lateral up to 1.1 % off the static "
+                "lift-off), normal (the thesis's rates) or fine"
+            ),
+        ] = "normal",
         time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
         drop_height: Annotated[
             float | None, typer.Option(help="fall arrest: 1.83 or 3.35 m drop history")
@@ -158,7 +164,13 @@ def register(app: typer.Typer) -> None:
         ] = DEFAULT_RATIOS,
         jobs: Annotated[int, typer.Option(help="worker processes")] = 1,
         scenarios: Annotated[str, typer.Option(help="comma-separated")] = ",".join(SCENARIOS),
-        resolution: Annotated[str, typer.Option(help="coarse, normal or fine")] = "normal",
+        resolution: Annotated[
+            str,
+            typer.Option(
+                help="coarse (a quick look: tilt up to 2.5 %, lateral up to 1.1 % off the static "
+                "lift-off), normal (the thesis's rates) or fine"
+            ),
+        ] = "normal",
         time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
         as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
     ) -> None:

@@ -65,7 +65,12 @@ class SweepOptions(BaseModel):
     loads: bool | None = Field(default=None, description="apply the rated platform loads")
     time_step_s: float | None = _bounded(limits.TIME_STEP_S, "simulation time step")
     resolution: Literal["coarse", "normal", "fine"] | None = Field(
-        default=None, description="threshold search resolution"
+        default=None,
+        description=(
+            "threshold search resolution: coarse is a quick look (its faster ramps read tilt up "
+            "to 2.5 % and lateral force up to 1.1 % off the static lift-off), normal the "
+            "thesis's rates (within 0.4 %), fine finer still"
+        ),
     )
     speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
     drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")
