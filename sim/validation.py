@@ -181,6 +181,11 @@ def analyse_response(
 
 def run_response_job(spec: dict[str, Any]) -> dict[str, Any]:
     """Job-contract wrapper (sim.jobs): spec = {"test", "stiffness_ratio", "options"}."""
+    for key in spec:
+        if key not in ("test", "stiffness_ratio", "options"):
+            raise InputError(
+                key, spec[key], "not a key of a response job: test, stiffness_ratio, options"
+            )
     options = dict(spec.get("options") or {})
     ratio = STIFFNESS_RATIO.check("stiffness_ratio", float(spec.get("stiffness_ratio", 1.0)))
     params = LiftParams.default().with_overrides(

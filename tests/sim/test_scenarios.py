@@ -71,6 +71,14 @@ def test_result_carries_the_contract_and_its_provenance() -> None:
             {"scenario": "lateral", "stiffness_ratio": 1.0, "options": {"platform_height_m": 9}},
             "platform_height_m",
         ),
+        (  # overrides belong in options: outside them they were ignored without a word
+            {
+                "scenario": "tilt",
+                "stiffness_ratio": 2.0,
+                "overrides": {"road_friction_override": 5},
+            },
+            "overrides",
+        ),
     ],
 )
 def test_bad_input_names_the_field(spec: dict, field: str) -> None:
