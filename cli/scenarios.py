@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from sim.limits import DROP_HEIGHT_M, SCENARIOS, STIFFNESS_RATIO, InputError
+from sim.limits import DROP_HEIGHT_M, RESOLUTION_HELP, SCENARIOS, STIFFNESS_RATIO, InputError
 
 console = Console()
 err_console = Console(stderr=True)
@@ -55,18 +55,15 @@ def _fail(err: Exception) -> None:
     raise typer.Exit(2)
 
 
+Resolution = Annotated[str, typer.Option(help=RESOLUTION_HELP)]
+
+
 def register(app: typer.Typer) -> None:
     @app.command()
     def threshold(
         scenario: Annotated[str, typer.Argument(help="one of " + ", ".join(SCENARIOS))],
         ratio: Annotated[float, typer.Option(help="stiffness ratio (thesis eq. 27)")] = 1.0,
-        resolution: Annotated[
-            str,
-            typer.Option(
-                help="coarse (a quick look: tilt up to 2.5 %, lateral up to 1.1 % off the static "
-                "lift-off), normal (the thesis's rates) or fine"
-            ),
-        ] = "normal",
+        resolution: Resolution = "normal",
         time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
         drop_height: Annotated[
             float | None, typer.Option(help="fall arrest: 1.83 or 3.35 m drop history")
@@ -164,13 +161,7 @@ def register(app: typer.Typer) -> None:
         ] = DEFAULT_RATIOS,
         jobs: Annotated[int, typer.Option(help="worker processes")] = 1,
         scenarios: Annotated[str, typer.Option(help="comma-separated")] = ",".join(SCENARIOS),
-        resolution: Annotated[
-            str,
-            typer.Option(
-                help="coarse (a quick look: tilt up to 2.5 %, lateral up to 1.1 % off the static "
-                "lift-off), normal (the thesis's rates) or fine"
-            ),
-        ] = "normal",
+        resolution: Resolution = "normal",
         time_step: Annotated[float, typer.Option(help="time step, s")] = 1e-3,
         as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
     ) -> None:

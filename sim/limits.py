@@ -61,3 +61,16 @@ SWEEPS_PER_BATCH = Range(1, 50)
 MODE_COUNT = Range(1, 12)  # `scissorlift modes`: two rigid bodies have twelve
 SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
 RESPONSE_TESTS = ("curb", "pothole")
+# what a resolution costs, said alike by the API, the CLI (docs/model.md, "Static lift-off")
+RESOLUTION_HELP = (
+    "coarse is a quick look (its faster ramps read tilt up to 2.5 % and lateral force up to "
+    "1.1 % off the static lift-off), normal the thesis's rates (within 0.4 %), fine finer still"
+)
+
+
+def check_spec_keys(spec: dict[str, object], keys: tuple[str, ...], job: str) -> None:
+    """Refuse a job spec key the job does not take, naming it: a misplaced key (say
+    "overrides" outside "options") would otherwise be ignored without a word."""
+    for key in spec:
+        if key not in keys:
+            raise InputError(key, spec[key], f"not a key of a {job} job: " + ", ".join(keys))

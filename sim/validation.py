@@ -18,7 +18,14 @@ import numpy as np
 
 from sim import analysis, terrain
 from sim.assembly import set_travel_speed, settled_lift
-from sim.limits import RESPONSE_TESTS, SPEED_M_PER_S, STIFFNESS_RATIO, TIME_STEP_S, InputError
+from sim.limits import (
+    RESPONSE_TESTS,
+    SPEED_M_PER_S,
+    STIFFNESS_RATIO,
+    TIME_STEP_S,
+    InputError,
+    check_spec_keys,
+)
 from sim.model import LiftModel, Record
 from sim.params import LiftParams
 from sim.provenance import provenance
@@ -181,11 +188,7 @@ def analyse_response(
 
 def run_response_job(spec: dict[str, Any]) -> dict[str, Any]:
     """Job-contract wrapper (sim.jobs): spec = {"test", "stiffness_ratio", "options"}."""
-    for key in spec:
-        if key not in ("test", "stiffness_ratio", "options"):
-            raise InputError(
-                key, spec[key], "not a key of a response job: test, stiffness_ratio, options"
-            )
+    check_spec_keys(spec, ("test", "stiffness_ratio", "options"), "response")
     options = dict(spec.get("options") or {})
     ratio = STIFFNESS_RATIO.check("stiffness_ratio", float(spec.get("stiffness_ratio", 1.0)))
     params = LiftParams.default().with_overrides(

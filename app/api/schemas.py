@@ -66,11 +66,7 @@ class SweepOptions(BaseModel):
     time_step_s: float | None = _bounded(limits.TIME_STEP_S, "simulation time step")
     resolution: Literal["coarse", "normal", "fine"] | None = Field(
         default=None,
-        description=(
-            "threshold search resolution: coarse is a quick look (its faster ramps read tilt up "
-            "to 2.5 % and lateral force up to 1.1 % off the static lift-off), normal the "
-            "thesis's rates (within 0.4 %), fine finer still"
-        ),
+        description="threshold search resolution: " + limits.RESOLUTION_HELP,
     )
     speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
     drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")

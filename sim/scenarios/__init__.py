@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from sim.limits import SCENARIOS, InputError
+from sim.limits import SCENARIOS, InputError, check_spec_keys
 from sim.scenarios.common import Options, ThresholdResult
 
 MODULES = {
@@ -37,12 +37,7 @@ SPEC_KEYS = ("scenario", "stiffness_ratio", "options")
 
 def run_threshold(spec: dict[str, Any]) -> dict[str, Any]:
     """Job-contract wrapper; bad input raises sim.limits.InputError naming the field."""
-    for key in spec:
-        if key not in SPEC_KEYS:  # a misplaced key (say "overrides" outside "options") would
-            # otherwise be ignored without a word, and the run would not be the one asked for
-            raise InputError(
-                key, spec[key], "not a key of a threshold job: " + ", ".join(SPEC_KEYS)
-            )
+    check_spec_keys(spec, SPEC_KEYS, "threshold")
     scenario = spec.get("scenario")
     if scenario not in SCENARIOS:
         raise InputError("scenario", scenario, "one of " + ", ".join(SCENARIOS))
