@@ -6,7 +6,10 @@ same message everywhere. SI units unless the name says otherwise.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+
+_NUMERIC_RANGE = re.compile(r"^-?[0-9.]+ *\.\.")  # '0..4 (times ...)', '-0.5..0.5'
 
 
 @dataclass(frozen=True)
@@ -35,7 +38,11 @@ class InputError(ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed.describe() if isinstance(allowed, Range) else allowed
-        super().__init__(f"{field}={value!r} is outside the allowed range {self.allowed}")
+        if isinstance(allowed, Range) or _NUMERIC_RANGE.match(self.allowed):
+            message = f"{field}={value!r} is outside the allowed range {self.allowed}"
+        else:  # choices or a form, not an interval: "one of a, b", "the keys of ... are"
+            message = f"{field}={value!r} is not allowed ({self.allowed})"
+        super().__init__(message)
 
     def __reduce__(self) -> tuple[type, tuple[str, object, str]]:
         # rebuild from the three fields, so the error crosses a process pool intact (pickle's
@@ -73,4 +80,4 @@ def check_spec_keys(spec: dict[str, object], keys: tuple[str, ...], job: str) ->
     "overrides" outside "options") would otherwise be ignored without a word."""
     for key in spec:
         if key not in keys:
-            raise InputError(key, spec[key], f"not a key of a {job} job: " + ", ".join(keys))
+            raise InputError(key, spec[key], f"the keys of a {job} job are " + ", ".join(keys))

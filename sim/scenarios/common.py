@@ -124,7 +124,7 @@ class Options:
                 if key not in allowed:
                     names = ", ".join(["time_step_s", "resolution", "platform_height_m", "loads"])
                     names += "".join(f", {k}" for k in allowed)
-                    raise InputError(key, value, f"not an option of {scenario} (options: {names})")
+                    raise InputError(key, value, f"the options of {scenario} are {names}")
                 check = allowed[key]
                 if check is not None:
                     options[key] = check.check(key, float(value))

@@ -54,7 +54,7 @@ def history(options: Options) -> tuple[np.ndarray, str]:
     text = options.extra.get("force_csv")
     absorber = options.extra.get("absorber_force_n")
     if text and absorber is not None:
-        raise InputError("absorber_force_n", absorber, "not together with force_csv")
+        raise InputError("absorber_force_n", absorber, "none together with force_csv")
     if text:
         return parse_force_csv(str(text)), "user CSV"
     drop = float(options.extra.get("drop_height_m", 1.83))

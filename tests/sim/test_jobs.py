@@ -21,4 +21,4 @@ def test_a_spec_key_the_job_does_not_take_is_refused_naming_it(kind, spec, field
     with pytest.raises(InputError) as err:
         run_job(kind, spec)
     assert err.value.field == field
-    assert "not a key" in str(err.value) or kind == "unknown"
+    assert "is not allowed (the keys of a" in str(err.value) or kind == "unknown"
