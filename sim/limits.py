@@ -70,8 +70,9 @@ SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
 RESPONSE_TESTS = ("curb", "pothole")
 # what a resolution costs, said alike by the API, the CLI (docs/model.md, "Static lift-off")
 RESOLUTION_HELP = (
-    "coarse is a quick look (its faster ramps read tilt up to 2.5 % and lateral force up to "
-    "1.1 % off the static lift-off), normal the thesis's rates (within 0.4 %), fine finer still"
+    "coarse is a quicker look (coarser searches; ramps of 0.4 deg/s and 10 N/s, which read tilt "
+    "within 0.9 % and lateral force within 0.25 % of the static lift-off), normal the thesis's "
+    "rates and the resolutions of issue 3 (within 0.4 %), fine finer still"
 )
 
 

@@ -29,7 +29,8 @@ from sim.scenarios.common import (
     scenario_provenance,
 )
 
-RAMP_N_PER_S = {"coarse": 25.0, "normal": 5.0, "fine": 2.5}
+# coarse is 10 N/s: 25 N/s read up to +1.1 % off the static lift-off, 10 N/s at most +0.23 %
+RAMP_N_PER_S = {"coarse": 10.0, "normal": 5.0, "fine": 2.5}
 PRELOAD_FRACTION = 0.4
 MAX_FORCE_N = 3000.0
 CRITERION = (

@@ -31,7 +31,10 @@ from sim.scenarios.common import (
     scenario_provenance,
 )
 
-RAMP_DEG_PER_S = {"coarse": 1.0, "normal": 0.2, "fine": 0.1}
+# coarse is 0.4 deg/s, not faster: a faster ramp sets the lightly damped roll ringing and reads
+# one phase of it (1 deg/s read up to +2.5 % off the static lift-off, 0.4 deg/s at most +0.9 %;
+# docs/model.md, numerical checks)
+RAMP_DEG_PER_S = {"coarse": 0.4, "normal": 0.2, "fine": 0.1}
 PRE_ANGLE_FRACTION = 0.6
 MAX_ANGLE_DEG = 15.0
 CRITERION = "high-side (+Y) wheels' summed normal force reaches zero (wheel lift-off)"

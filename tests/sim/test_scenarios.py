@@ -98,8 +98,8 @@ def test_a_lower_platform_is_more_stable_and_the_rigid_value_follows() -> None:
 # --------------------------------------------------------------------------- tilt
 def test_tilt_threshold_at_the_thesis_ramp_rate_is_quasi_static() -> None:
     """Halving the thesis's 0.2 deg/s ramp moves the threshold by < 0.5 %. (Doubling it to
-    0.4 deg/s moves it +0.7 % since the roller friction became ADAMS's viscous-at-rest law:
-    0.1 / 0.2 / 0.4 deg/s give 7.321 / 7.310 / 7.360 deg at SR 1.)"""
+    0.4 deg/s moves it +0.7 %: 0.1 / 0.2 / 0.4 deg/s give 7.321 / 7.310 / 7.360 deg at SR 1,
+    and 7.308 / 7.362 at 0.2 / 0.4 deg/s with the rollers' friction off, so it is not that.)"""
     thesis_rate = threshold("tilt", 1.0)["threshold"]  # 0.2 deg/s
     slower = threshold("tilt", 1.0, ramp_deg_per_s=0.1)["threshold"]
     assert slower == pytest.approx(thesis_rate, rel=0.005)
@@ -146,20 +146,40 @@ def test_lateral_force_and_tilt_share_the_roll_compliance() -> None:
     assert ratio_ours == pytest.approx(1.0, abs=0.06)
 
 
-@pytest.mark.parametrize("ratio", [0.2, 1.0, 10.0])
-def test_tilt_and_lateral_ramps_read_the_static_lift_off(ratio: float) -> None:
-    """The ramp readings against the lift-off of a march through static equilibria of the
-    two-rigid-body model (sim.statics): no joint, solver, time step, damping or ramp rate. Within
-    0.5 %; at SR 1 the coarse lateral ramp (25 N/s) reads 666.0 N, 0.7 % above the static
-    661.5 N, and would fail it."""
+def _static_lift_off(ratio: float) -> tuple[float, float]:
+    """Tilt deg and lateral force N at lift-off, from sim.statics (no PyBullet step)."""
     params = held_params({"stiffness_ratio": ratio})  # as the tilt and lateral scenarios hold
     model = settled_lift(params, 5.8, 1e-3)
     tilt = statics.tilt_lift_off_deg(model)
     x, y, above = lateral.force_point(params)
     push = statics.lateral_lift_off_n(model, model.platform_point_local(x, y, above))
     model.close()
-    assert tilt.threshold == pytest.approx(threshold("tilt", ratio)["threshold"], rel=0.005)
-    assert push.threshold == pytest.approx(threshold("lateral", ratio)["threshold"], rel=0.005)
+    return tilt.threshold, push.threshold
+
+
+@pytest.mark.parametrize("ratio", [0.2, 1.0, 10.0])
+def test_tilt_and_lateral_ramps_read_the_static_lift_off(ratio: float) -> None:
+    """The ramp readings against the lift-off of a march through static equilibria of the
+    two-rigid-body model (sim.statics): no joint, solver, time step, damping or ramp rate. Within
+    0.5 %; at SR 1 a lateral ramp of 25 N/s reads 666.0 N, 0.7 % above the static 661.5 N, and
+    would fail it."""
+    tilt, push = _static_lift_off(ratio)
+    assert tilt == pytest.approx(threshold("tilt", ratio)["threshold"], rel=0.005)
+    assert push == pytest.approx(threshold("lateral", ratio)["threshold"], rel=0.005)
+
+
+@pytest.mark.parametrize("ratio", [0.5, 2.0])
+def test_coarse_ramps_read_the_static_lift_off_within_one_percent(ratio: float) -> None:
+    """The coarse resolution's faster ramps (0.4 deg/s, 10 N/s) at the two ratios where the
+    earlier coarse rates (1 deg/s, 25 N/s) read furthest off: tilt +2.24 / +2.50 % and lateral
+    force +0.56 / +0.60 % at SR 0.5 / 2, which fail this."""
+    tilt, push = _static_lift_off(ratio)
+    assert threshold("tilt", ratio, resolution="coarse")["threshold"] == pytest.approx(
+        tilt, rel=0.01
+    )
+    assert threshold("lateral", ratio, resolution="coarse")["threshold"] == pytest.approx(
+        push, rel=0.0035
+    )
 
 
 # --------------------------------------------------------------------------- curb
