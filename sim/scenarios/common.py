@@ -274,6 +274,55 @@ def lift_off_value(samples: list[tuple[float, float]], window_width: float) -> f
     return float(-intercept / slope)
 
 
+def ramp_threshold(
+    model: LiftModel,
+    apply: Callable[[float], None],
+    start: float,
+    rate: float,
+    limit: float,
+    window_width: float,
+) -> tuple[float, float]:
+    """The ramp scenarios' one run: preload to `start` quasi-statically, ramp at `rate` until
+    lift-off (or `limit`), read the lift-off load by a line through the last `window_width`,
+    close the model. (value, NaN if no lift-off; simulated seconds, settling included)."""
+    preload_quasi_statically(model, apply, start)
+    samples = ramp_until_lift_off(model, apply, start, rate, limit)
+    simulated_s = model.steps_taken * model.dt
+    model.close()
+    return lift_off_value(samples, window_width), simulated_s
+
+
+def ramp_result(
+    scenario: str,
+    options: Options,
+    value: float,
+    digits: int,
+    unit: str,
+    rigid: float,
+    criterion: str,
+    limit_text: str,
+    timer: Timer,
+    details: dict[str, Any],
+    provenance: dict[str, Any],
+) -> ThresholdResult:
+    """A ramp scenario's result: one simulation; failed, saying so, if no lift-off came."""
+    ok = math.isfinite(value)
+    return ThresholdResult(
+        scenario=scenario,
+        stiffness_ratio=options.stiffness_ratio,
+        threshold=round(value, digits) if ok else None,
+        unit=unit,
+        simulations=1,
+        wall_s=timer.elapsed_s,
+        iso16368_rigid=round(rigid, digits),
+        criterion=criterion,
+        success=ok,
+        message="ok" if ok else f"no lift-off up to {limit_text}",
+        details=details,
+        provenance=provenance,
+    )
+
+
 # --------------------------------------------------------------------------- searched scenarios
 class Rig(Protocol):
     model: LiftModel

@@ -14,8 +14,6 @@ its default 0.04 the lift would slide sideways at ~560 N before tipping at high 
 
 from __future__ import annotations
 
-import math
-
 from sim import iso16368
 from sim.assembly import settled_lift
 from sim.model import ExternalLoad
@@ -23,9 +21,8 @@ from sim.scenarios.common import (
     Options,
     ThresholdResult,
     Timer,
-    lift_off_value,
-    preload_quasi_statically,
-    ramp_until_lift_off,
+    ramp_result,
+    ramp_threshold,
     scenario_provenance,
 )
 
@@ -62,28 +59,15 @@ def run(options: Options) -> ThresholdResult:
     def push(force_n: float) -> None:
         state["force"] = force_n
 
-    preload_quasi_statically(model, push, preload)
-    samples = ramp_until_lift_off(model, push, preload, rate, MAX_FORCE_N)
-    force = lift_off_value(samples, 20.0)  # a line through the last 20 N
-    simulated_s = model.steps_taken * model.dt
-    model.close()
-    ok = math.isfinite(force)
-    return ThresholdResult(
-        scenario="lateral",
-        stiffness_ratio=options.stiffness_ratio,
-        threshold=round(force, 2) if ok else None,
-        unit="N",
-        simulations=1,
-        wall_s=timer.elapsed_s,
-        iso16368_rigid=round(rigid_n, 2),
-        criterion=CRITERION,
-        success=ok,
-        message="ok" if ok else f"no lift-off up to {MAX_FORCE_N} N",
-        details={
-            "simulated_s": round(simulated_s, 3),
-            "ramp_n_per_s": rate,
-            "preload_n": round(preload, 2),
-            "force_point_m": [x, y],
-        },
-        provenance=scenario_provenance(params, options, scenario="lateral", ramp_n_per_s=rate),
-    )
+    force, simulated_s = ramp_threshold(model, push, preload, rate, MAX_FORCE_N, 20.0)
+    details = {
+        "simulated_s": round(simulated_s, 3),
+        "ramp_n_per_s": rate,
+        "preload_n": round(preload, 2),
+        "force_point_m": [x, y],
+    }
+    prov = scenario_provenance(params, options, scenario="lateral", ramp_n_per_s=rate)
+    return ramp_result(
+        "lateral", options, force, 2, "N", rigid_n, CRITERION, f"{MAX_FORCE_N} N", timer,
+        details, prov,
+    )  # fmt: skip

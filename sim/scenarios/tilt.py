@@ -25,9 +25,8 @@ from sim.scenarios.common import (
     Options,
     ThresholdResult,
     Timer,
-    lift_off_value,
-    preload_quasi_statically,
-    ramp_until_lift_off,
+    ramp_result,
+    ramp_threshold,
     scenario_provenance,
 )
 
@@ -58,30 +57,17 @@ def run(options: Options) -> ThresholdResult:
     def tilt_to(angle_deg: float) -> None:
         _tilt_gravity(model, math.radians(angle_deg))
 
-    preload_quasi_statically(model, tilt_to, pre)
-    samples = ramp_until_lift_off(model, tilt_to, pre, rate, MAX_ANGLE_DEG)
-    angle = lift_off_value(samples, 0.3)  # a line through the last 0.3 deg
-    simulated_s = model.steps_taken * model.dt
-    model.close()
+    # a line through the last 0.3 deg
+    angle, simulated_s = ramp_threshold(model, tilt_to, pre, rate, MAX_ANGLE_DEG, 0.3)
+    details = {
+        "simulated_s": round(simulated_s, 3),
+        "ramp_deg_per_s": rate,
+        "pre_angle_deg": round(pre, 4),
+    }
     prov = scenario_provenance(
         params, options, scenario="tilt", ramp_deg_per_s=rate, pre_angle_deg=pre
     )
-    ok = math.isfinite(angle)
-    return ThresholdResult(
-        scenario="tilt",
-        stiffness_ratio=options.stiffness_ratio,
-        threshold=round(angle, 4) if ok else None,
-        unit="deg",
-        simulations=1,
-        wall_s=timer.elapsed_s,
-        iso16368_rigid=round(rigid_deg, 4),
-        criterion=CRITERION,
-        success=ok,
-        message="ok" if ok else f"no lift-off up to {MAX_ANGLE_DEG} deg",
-        details={
-            "simulated_s": round(simulated_s, 3),
-            "ramp_deg_per_s": rate,
-            "pre_angle_deg": round(pre, 4),
-        },
-        provenance=prov,
-    )
+    return ramp_result(
+        "tilt", options, angle, 4, "deg", rigid_deg, CRITERION, f"{MAX_ANGLE_DEG} deg", timer,
+        details, prov,
+    )  # fmt: skip
