@@ -7,8 +7,9 @@ lateral oscillation").
 
 For each guard clearance: the pothole response of sim.validation (full height, rated load,
 0.29 m/s, the right front wheel into the pothole); its lateral and pitch frequency metrics as
-`scissorlift response pothole` reports them; the greatest base roll; the least summed load on
-the left (+Y) wheels (zero: both off the road); the platform's greatest sideways excursion.
+`scissorlift response pothole` reports them, and its logarithmic decrement (thesis 4.1: 0.26
+model, 0.17 measured, "similar"); the greatest base roll; the least summed load on the left
+(+Y) wheels (zero: both off the road); the platform's greatest sideways excursion.
 
 The estimate in use is 25 mm (sim.validation.PPD_HEIGHT_M). It sits on the model's own pothole
 tip-over threshold at SR 1 (25.25 mm, `scissorlift threshold pothole --ratio 1`): the base
@@ -20,15 +21,13 @@ guard's height decides whether the test has an oscillation to measure.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import numpy as np
 
-from sim.model import Record
 from sim.params import LiftParams
 from sim.provenance import provenance
-from sim.validation import PPD_HEIGHT_M, analyse_response, build_test
+from sim.validation import PPD_HEIGHT_M, analyse_response, build_test, record_test
 
 
 def roll_deg(q: np.ndarray) -> np.ndarray:
@@ -40,16 +39,14 @@ def roll_deg(q: np.ndarray) -> np.ndarray:
 def run(clearance_m: float, ratio: float, duration_s: float, dt: float) -> dict[str, float]:
     params = LiftParams.default().with_overrides({"stiffness_ratio": ratio})
     model = build_test("pothole", params, 0.29, dt, ppd_clearance_m=clearance_m)
-    model.record = Record()
     base_roll: list[float] = []
-    for i in range(int(round(duration_s / dt))):
-        model.step()
+
+    def sample_roll(i: int) -> None:
         if i % 10 == 0:
             q = model.p.getBasePositionAndOrientation(model.base_id)[1]
             base_roll.append(float(roll_deg(np.array([q]))[0]))
-        if i % 100 == 0 and not math.isfinite(model.platform_height()):
-            break
-    series = model.record.arrays()
+
+    series = record_test(model, duration_s, sample_roll)
     gravity = np.array(model.gravity)
     model.close()
     result = analyse_response("pothole", series, gravity, provenance(params, dt))
@@ -58,6 +55,7 @@ def run(clearance_m: float, ratio: float, duration_s: float, dt: float) -> dict[
     return {
         "lateral_frequency_hz": result.metrics.get("lateral_frequency_hz", float("nan")),
         "pitch_frequency_hz": result.metrics.get("pitch_frequency_hz", float("nan")),
+        "log_decrement": result.metrics.get("log_decrement", float("nan")),
         "max_base_roll_deg": float(np.max(np.abs(base_roll))),
         "min_left_wheels_load_N": float(left.min()),
         "max_platform_y_excursion_m": float(np.max(np.abs(y - y[0]))),
@@ -75,14 +73,16 @@ def main() -> None:
           f"the estimate in use: {PPD_HEIGHT_M * 1e3:g} mm; bands: lateral 0.53-0.61 Hz, "
           "pitch near 1.0 Hz")  # fmt: skip
     print(f"{'guard_mm':>8s} {'lateral_hz':>10s} {'pitch_hz':>8s} {'base_roll_deg':>13s} "
-          f"{'min_left_wheels_N':>17s} {'platform_y_m':>12s} {'wall_s':>6s}")  # fmt: skip
+          f"{'min_left_wheels_N':>17s} {'platform_y_m':>12s} {'log_dec':>7s} "
+          f"{'wall_s':>6s}")  # fmt: skip
     for mm in (float(c) for c in args.clearances_mm.split(",")):
         started = time.perf_counter()
         r = run(mm / 1e3, args.ratio, args.duration, args.dt)
         wall_s = time.perf_counter() - started
         print(f"{mm:8.1f} {r['lateral_frequency_hz']:10.3f} {r['pitch_frequency_hz']:8.3f} "
               f"{r['max_base_roll_deg']:13.2f} {r['min_left_wheels_load_N']:17.0f} "
-              f"{r['max_platform_y_excursion_m']:12.3f} {wall_s:6.1f}")  # fmt: skip
+              f"{r['max_platform_y_excursion_m']:12.3f} {r['log_decrement']:7.3f} "
+              f"{wall_s:6.1f}")  # fmt: skip
 
 
 if __name__ == "__main__":

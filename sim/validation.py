@@ -11,6 +11,7 @@ estimates (docs/model.md); the accelerometer sits on the main platform floor.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -101,6 +102,24 @@ def build_test(
     return model
 
 
+def record_test(
+    model: LiftModel, duration_s: float, each_step: Callable[[int], None] | None = None
+) -> dict[str, np.ndarray]:
+    """Step a built test for `duration_s` (or until it diverges or collapses), calling
+    `each_step(i)` after step i if given; the model's record as arrays."""
+    model.record = Record()
+    check_every = max(1, int(round(0.1 / model.dt)))
+    for i in range(int(round(duration_s / model.dt))):
+        model.step()
+        if each_step is not None:
+            each_step(i)
+        if i % check_every == 0:
+            height = model.platform_height()
+            if not math.isfinite(height) or height < 0.5:  # diverged or collapsed
+                break
+    return model.record.arrays()
+
+
 def run_response(
     test: str,
     params: LiftParams | None = None,
@@ -114,16 +133,7 @@ def run_response(
     params = params or LiftParams.default()
     model = build_test(test, params, speed_m_per_s, time_step_s)
     drive_n = model.drive.force_n if model.drive is not None else 0.0
-    model.record = Record()
-    steps = int(round(duration_s / time_step_s))
-    check_every = max(1, int(round(0.1 / time_step_s)))
-    for i in range(steps):
-        model.step()
-        if i % check_every == 0:
-            height = model.platform_height()
-            if not math.isfinite(height) or height < 0.5:  # diverged or collapsed
-                break
-    series = model.record.arrays()
+    series = record_test(model, duration_s)
     prov = provenance(
         params, time_step_s, test=test, speed_m_per_s=speed_m_per_s, duration_s=duration_s
     )
