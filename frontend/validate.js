@@ -80,6 +80,13 @@ const OPTION_TYPES = {
   force_csv: "text",
 };
 
+// the fields of a sweep body, in app.api.schemas.SweepIn's order (OPTION_TYPES: SweepOptions')
+const SWEEP_FIELDS = ["kind", "scenario", "test", "stiffness_ratios", "options"];
+
+function extraMessage(field, allowed) {
+  return `${field}: Extra inputs are not permitted (the fields here are ${allowed.join(", ")})`;
+}
+
 function join(prefix, name) {
   return prefix ? `${prefix}.${name}` : name;
 }
@@ -93,8 +100,7 @@ export function validateSweep(body, limits, prefix = "") {
     add(where, `${where}: Input should be a valid dictionary or object to extract fields from`);
     return errors;
   }
-  const known = new Set(["kind", "scenario", "test", "stiffness_ratios", "options"]);
-  for (const key of Object.keys(body)) if (!known.has(key)) add(join(prefix, key), `${join(prefix, key)}: Extra inputs are not permitted`);
+  for (const key of Object.keys(body)) if (!SWEEP_FIELDS.includes(key)) add(join(prefix, key), extraMessage(join(prefix, key), SWEEP_FIELDS));
   const kind = body.kind === undefined ? "threshold" : body.kind;
   if (!["threshold", "response"].includes(kind)) add(join(prefix, "kind"), `${join(prefix, "kind")}: Input should be 'threshold' or 'response'`);
   if (body.scenario !== undefined && body.scenario !== null && !limits.scenarios.includes(body.scenario)) {
@@ -126,7 +132,7 @@ export function validateSweep(body, limits, prefix = "") {
   for (const [name, value] of Object.entries(options)) {
     const field = `${optionsField}.${name}`;
     const type = OPTION_TYPES[name];
-    if (type === undefined) add(field, `${field}: Extra inputs are not permitted`);
+    if (type === undefined) add(field, extraMessage(field, Object.keys(OPTION_TYPES)));
     else if (value === null) continue;
     else if (type === "range") {
       const number = asNumber(value);
@@ -176,7 +182,7 @@ export function validateBatch(body, limits) {
     return [{ field: "sweeps", msg: 'a batch file holds {"sweeps": [sweep, ...]}' }];
   }
   const extra = Object.keys(body).filter((k) => k !== "sweeps");
-  if (extra.length) return extra.map((k) => ({ field: k, msg: `${k}: Extra inputs are not permitted` }));
+  if (extra.length) return extra.map((k) => ({ field: k, msg: extraMessage(k, ["sweeps"]) }));
   const items = body.sweeps;
   const count = limits.counts.sweeps;
   if (!Array.isArray(items)) return [{ field: "sweeps", msg: "sweeps: Input should be a valid list" }];

@@ -9,7 +9,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
-from app.api.schemas import COUNT_RANGES, FIELD_RANGES
+from app.api.schemas import COUNT_RANGES, FIELD_RANGES, BatchIn, SweepIn, SweepOptions
 from app.store.errors import (
     Conflict,
     NotFound,
@@ -42,14 +42,36 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
     return text or "body"
 
 
-def describe_error(error: dict[str, Any]) -> str:
-    """A message that names the field and, where it has one, the allowed range."""
+# the keys a request body may hold, for the message on one it may not (pydantic names only the key)
+FIELDS = {
+    "options": tuple(SweepOptions.model_fields),
+    "sweep": tuple(SweepIn.model_fields),
+    "batch": tuple(BatchIn.model_fields),
+}
+
+
+def _allowed_keys(loc: tuple[Any, ...] | list[Any], batch: bool) -> tuple[str, ...]:
+    """The fields of the object that holds the key at `loc` (a sweep's options, a sweep, a
+    batch): ('body', 'options', 'x') -> options; ('body', 'sweeps', 0, 'x') -> a sweep."""
+    parts = [p for p in loc if p not in ("body", "query", "path")][:-1]
+    if parts and parts[-1] == "options":
+        return FIELDS["options"]
+    if batch and not parts:
+        return FIELDS["batch"]
+    return FIELDS["sweep"]
+
+
+def describe_error(error: dict[str, Any], batch: bool = False) -> str:
+    """A message that names the field and, where it has one, the allowed range (or, for a key
+    the body may not hold, the keys it may). `batch`: the body is a batch of sweeps."""
     loc = error.get("loc", ())
     path = field_path(loc)
     names = [p for p in loc if isinstance(p, str)]
     name = names[-1] if names else ""
     kind = error.get("type", "")
     message = str(error.get("msg", "invalid")).removeprefix("Value error, ")
+    if kind == "extra_forbidden":
+        return f"{path}: {message} (the fields here are {', '.join(_allowed_keys(loc, batch))})"
     if kind in ("too_short", "too_long") and name in COUNT_RANGES:
         count = len(error["input"]) if isinstance(error.get("input"), list) else "?"
         return f"{path} must have {COUNT_RANGES[name].describe()} items (got {count})"
@@ -61,14 +83,15 @@ def describe_error(error: dict[str, Any]) -> str:
 
 def install(app: FastAPI) -> None:
     @app.exception_handler(RequestValidationError)
-    async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
+        batch = request.url.path.rstrip("/").endswith("/batches")
         details = []
         for error in exc.errors():
             details.append(
                 {
                     "loc": list(error.get("loc", ())),
                     "field": field_path(error.get("loc", ())),
-                    "msg": describe_error(error),
+                    "msg": describe_error(error, batch),
                     "type": error.get("type", "value_error"),
                 }
             )

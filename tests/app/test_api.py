@@ -170,6 +170,20 @@ def test_force_history_and_options_belong_to_their_scenario(client: TestClient):
     assert client.post("/api/sweeps", json=pothole).status_code == 201
     unknown = client.post("/api/sweeps", json={**TILT, "options": {"gravity": 1}})
     assert unknown.status_code == 422 and unknown.json()["detail"][0]["field"] == "options.gravity"
+    # a key the body may not hold is answered with the keys it may, at each level
+    assert (
+        "the fields here are platform_height_m, loads, time_step_s, resolution, speed_m_per_s"
+        in (unknown.json()["detail"][0]["msg"])
+    )
+    sweep = client.post("/api/sweeps", json={**TILT, "ratio": 1}).json()["detail"][0]
+    assert sweep["field"] == "ratio"
+    assert sweep["msg"].endswith(
+        "(the fields here are kind, scenario, test, stiffness_ratios, options)"
+    )
+    batch = client.post("/api/batches", json={"sweeps": [{**TILT, "ratio": 1}], "name": "x"})
+    messages = {d["field"]: d["msg"] for d in batch.json()["detail"]}
+    assert messages["name"].endswith("(the fields here are sweeps)"), messages
+    assert messages["sweeps[0].ratio"].endswith("stiffness_ratios, options)"), messages
 
 
 def test_body_size_limit(store: Store, tmp_path: Path):

@@ -137,6 +137,7 @@ BAD_SWEEPS = [
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"speed_m_per_s": -1.5}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"resolution": "ultra", "loads": 3}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"gravity": 1}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "ratio": 1},
     {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"drop_height_m": 5}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"drop_height_m": 2.0}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"duration_s": 2.0}},
@@ -155,6 +156,8 @@ BAD_SWEEPS = [
 ]
 BAD_BATCHES = [
     {"sweeps": []},
+    {"sweeps": [{"scenario": "tilt", "stiffness_ratios": [1]}], "priority": 1},
+    {"sweeps": [{"scenario": "tilt", "stiffness_ratios": [1], "ratio": 2, "options": {"dt": 1}}]},
     {"sweeps": [BAD_SWEEPS[0], {"scenario": "tilt", "stiffness_ratios": [1]}, BAD_SWEEPS[5]]},
 ]
 
