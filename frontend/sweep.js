@@ -8,7 +8,9 @@ window.scissorlift = { timings };
 
 function sweepIds() {
   const params = new URLSearchParams(location.search);
-  const ids = params.getAll("ids").flatMap((v) => v.split(",")).map((v) => Number(v.trim()));
+  // ?ids=1,2 (or ids=1&ids=2); ?id=1 is taken too, being what one types for a single sweep
+  const given = [...params.getAll("ids"), ...params.getAll("id")];
+  const ids = given.flatMap((v) => v.split(",")).map((v) => Number(v.trim()));
   return [...new Set(ids.filter((v) => Number.isInteger(v) && v > 0))];
 }
 

@@ -370,7 +370,7 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
         runs = api.get(f"/api/sweeps/{curb}/results").json()
         (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
     marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)
-    page.goto(f"{served}/sweep.html?ids={curb}")
+    page.goto(f"{served}/sweep.html?id={curb}")  # ?id= as well as ?ids=
     page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={curb}"]')
     page.wait_for_selector("#plot[data-state=drawn]")
     signals = plotted(page, "signal")
