@@ -111,15 +111,20 @@ async function main() {
   fetched?.catch(() => {}); // reported by draw() below
   await domReady();
   renderNav("/sweep.html");
+  // with nothing to draw, say why and show no empty figure, downloads or points
+  const nothing = (message) => {
+    setStatus($("summary"), message, "error");
+    for (const part of ["figure", "tools", "points-section"]) $(part).hidden = true;
+  };
   if (!ids.length) {
-    setStatus($("summary"), "No sweep given: open a sweep from the list (sweep.html?ids=1).", "error");
+    nothing("No sweep given: open a sweep from the list (sweep.html?ids=1).");
     return;
   }
   let sweeps;
   try {
     sweeps = await draw(ids, fetched);
   } catch (error) {
-    setStatus($("summary"), `Could not draw: ${error.message}`, "error");
+    nothing(`Could not draw: ${error.message}`);
     $("plot").dataset.state = "error";
     return;
   }

@@ -370,6 +370,15 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
         runs = api.get(f"/api/sweeps/{curb}/results").json()
         (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
     marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)
+    # A sweep page with nothing to draw says why and shows no empty figure.
+    seen = len(console.errors)
+    for query, said in [("", "No sweep given"), ("?ids=999999", "Could not draw")]:
+        page.goto(f"{served}/sweep.html{query}")
+        page.locator("#summary", has_text=said).wait_for()
+        assert not any(page.locator(part).is_visible() for part in ("#figure", "#tools", "#points"))
+    missing = console.errors[seen:]
+    assert all("404" in e for e in missing), missing  # the sweep asked for on purpose
+    del console.errors[seen:]
     page.goto(f"{served}/sweep.html?id={curb}")  # ?id= as well as ?ids=
     page.click(f'#points a[href="/run.html?result={marked["result_id"]}&sweep={curb}"]')
     page.wait_for_selector("#plot[data-state=drawn]")
