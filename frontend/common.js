@@ -102,6 +102,12 @@ export function setStatus(node, text, kind = "info") {
   node.dataset.kind = kind;
 }
 
+// A page with nothing to draw: say why in `summary` and hide the parts (ids) that would stand empty.
+export function nothingToShow(summary, message, parts) {
+  setStatus(summary, message, "error");
+  for (const id of parts) document.getElementById(id).hidden = true;
+}
+
 // Draw a server-built figure; resolves when plotly.js has drawn it. Marks the container for tests.
 // Plot pages load their module async, so it can fetch while plotly.js (deferred) is evaluated.
 // readyState turns "interactive" once the document is parsed, before deferred scripts run.

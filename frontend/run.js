@@ -1,5 +1,5 @@
 // The run page: one stored time series (thesis Figs. 10-12) with its metrics.
-import { api, domReady, drawFigure, el, fmt, renderNav, setStatus } from "./common.js";
+import { api, domReady, drawFigure, el, fmt, nothingToShow, renderNav, setStatus } from "./common.js";
 
 const $ = (id) => document.getElementById(id);
 const UNITS = [["_m_per_s2", "m/s²"], ["_hz", "Hz"], ["_N", "N"], ["_s", "s"], ["_deg", "deg"], ["_mm", "mm"], ["_m", "m"]];
@@ -41,8 +41,9 @@ async function main() {
   fetched?.catch(() => {}); // reported below
   await domReady();
   renderNav("/run.html");
+  const nothing = (message) => nothingToShow($("summary"), message, ["figure", "metrics-section"]);
   if (!valid) {
-    setStatus($("summary"), "No run given: open one from a sweep's points (run.html?result=1).", "error");
+    nothing("No run given: open one from a sweep's points (run.html?result=1).");
     return;
   }
   if (hasSweep) {
@@ -66,7 +67,7 @@ async function main() {
     );
     $("metrics").replaceChildren(metricsTable(row));
   } catch (error) {
-    setStatus($("summary"), `Could not draw the run: ${error.message}`, "error");
+    nothing(`Could not draw the run: ${error.message}`);
     $("plot").dataset.state = "error";
   }
 }

@@ -1,5 +1,5 @@
 // The sweep page: the server-built figure (thesis Figs. 14-22), overlays, points, downloads.
-import { FINAL, api, domReady, drawFigure, el, fmt, progressText, renderNav, setStatus } from "./common.js";
+import { FINAL, api, domReady, drawFigure, el, fmt, nothingToShow, progressText, renderNav, setStatus } from "./common.js";
 
 const POLL_MS = 1000;
 const $ = (id) => document.getElementById(id);
@@ -111,11 +111,7 @@ async function main() {
   fetched?.catch(() => {}); // reported by draw() below
   await domReady();
   renderNav("/sweep.html");
-  // with nothing to draw, say why and show no empty figure, downloads or points
-  const nothing = (message) => {
-    setStatus($("summary"), message, "error");
-    for (const part of ["figure", "tools", "points-section"]) $(part).hidden = true;
-  };
+  const nothing = (message) => nothingToShow($("summary"), message, ["figure", "tools", "points-section"]);
   if (!ids.length) {
     nothing("No sweep given: open a sweep from the list (sweep.html?ids=1).");
     return;

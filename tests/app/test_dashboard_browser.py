@@ -370,12 +370,17 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
         runs = api.get(f"/api/sweeps/{curb}/results").json()
         (fall_run,) = api.get(f"/api/sweeps/{fall}/results").json()
     marked = next(r for r in runs if r["metrics"]["log_decrement"] is not None)
-    # A sweep page with nothing to draw says why and shows no empty figure.
+    # A sweep or run page with nothing to draw says why and shows no empty figure.
     seen = len(console.errors)
-    for query, said in [("", "No sweep given"), ("?ids=999999", "Could not draw")]:
-        page.goto(f"{served}/sweep.html{query}")
+    for query, said, parts in [
+        ("sweep.html", "No sweep given", ("#figure", "#tools", "#points")),
+        ("sweep.html?ids=999999", "Could not draw", ("#figure", "#tools", "#points")),
+        ("run.html", "No run given", ("#figure", "#download")),
+        ("run.html?result=999999", "Could not draw the run", ("#figure", "#download")),
+    ]:
+        page.goto(f"{served}/{query}")
         page.locator("#summary", has_text=said).wait_for()
-        assert not any(page.locator(part).is_visible() for part in ("#figure", "#tools", "#points"))
+        assert not any(page.locator(part).is_visible() for part in parts), query
     missing = console.errors[seen:]
     assert all("404" in e for e in missing), missing  # the sweep asked for on purpose
     del console.errors[seen:]
