@@ -8,6 +8,7 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
+from fastapi_offline import FastAPIOffline
 
 from app.api import dashboard, errors
 from app.api.loop_routes import router as loop_router
@@ -41,7 +42,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         yield
         engine.dispose()
 
-    app = FastAPI(
+    # the docs pages' Swagger UI and ReDoc come from the installed package, not a CDN: FastAPI's
+    # own /docs loads them from cdn.jsdelivr.net and stands blank on a machine without internet
+    app = FastAPIOffline(
         title="scissorlift sweep service",
         version="0.1.0",
         description="Queue threshold and response sweeps of the scissor-lift model; read results.",

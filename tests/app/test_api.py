@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -217,8 +218,13 @@ def test_health_docs_and_dashboard(store: Store, tmp_path: Path):
         assert (
             health["schema_revision"] == health["schema_expected"] and health["live_workers"] == 1
         )
-        assert c.get("/docs").status_code == 200
         assert "scissorlift" in c.get("/").text
+        # the docs pages load their scripts from this server, so they work without internet
+        for page in ("/docs", "/redoc"):
+            html = c.get(page).text
+            assert "cdn." not in html and "https://" not in html, page
+            assets = re.findall(r'(?:src|href)="(/static-offline-docs/[^"]+)"', html)
+            assert assets and all(c.get(a).status_code == 200 for a in assets), (page, assets)
         assert c.get("/api/sweeps/999").status_code == 404
 
 

@@ -237,6 +237,11 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
         assert page.get_attribute("#ratios", "aria-invalid") == "true"
         assert len(api.get("/api/sweeps").json()) == before  # nothing was sent
     screenshot(page, tmp_path, "dashboard-form-error.png")
+
+    # The nav's "API docs" draws its operations from scripts this server holds (no CDN: the
+    # machine the tests run on has no internet, as many a plant network has none).
+    page.click("nav >> text=API docs")
+    page.locator(".opblock-summary-path", has_text="/api/sweeps").first.wait_for(timeout=20_000)
     assert console.errors == []
 
 
