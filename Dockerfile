@@ -1,7 +1,7 @@
 # The service image used by docker-compose.yml (api, worker and migrate share it).
 FROM python:3.11-slim
 WORKDIR /srv/scissorlift
-COPY pyproject.toml README.md ./
+COPY pyproject.toml setup.py README.md ./
 COPY sim sim
 COPY app app
 COPY workers workers

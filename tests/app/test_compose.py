@@ -38,7 +38,10 @@ def test_compose_services_share_database_and_token():
     assert (ROOT / s["api"]["build"] / "Dockerfile").is_file()
 
 
-def test_the_image_carries_the_dashboard():
-    copied = [line.split()[1] for line in (ROOT / "Dockerfile").read_text().splitlines()
-              if line.startswith("COPY ")]  # fmt: skip
+def test_the_image_carries_the_dashboard_and_what_the_build_reads():
+    copied = [source for line in (ROOT / "Dockerfile").read_text().splitlines()
+              if line.startswith("COPY ") for source in line.split()[1:-1]]  # fmt: skip
     assert {"sim", "app", "workers", "cli", "migrations", "frontend"} <= set(copied)
+    # pip install reads all three; without setup.py the C kernel is not built and the image's
+    # own check (kernel_available) fails the build
+    assert {"pyproject.toml", "setup.py", "README.md"} <= set(copied)
