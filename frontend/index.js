@@ -249,6 +249,7 @@ function fillLimits(limits) {
   $("scenario").replaceChildren(...limits.scenarios.map((s) => option(s)));
   $("test").replaceChildren(...limits.response_tests.map((t) => option(t)));
   $("opt-resolution").append(...limits.resolutions.map((r) => option(r)));
+  $("resolution-help").textContent = limits.resolution_help;
   $("ratios-help").textContent = `${limits.ranges.stiffness_ratios.text}, ${limits.counts.stiffness_ratios.text} of them`;
   for (const node of document.querySelectorAll("[data-help]")) {
     const range = limits.ranges[node.dataset.help];

@@ -80,9 +80,6 @@ const OPTION_TYPES = {
   force_csv: "text",
 };
 
-// the fields of a sweep body, in app.api.schemas.SweepIn's order (OPTION_TYPES: SweepOptions')
-const SWEEP_FIELDS = ["kind", "scenario", "test", "stiffness_ratios", "options"];
-
 function extraMessage(field, allowed) {
   return `${field}: Extra inputs are not permitted (the fields here are ${allowed.join(", ")})`;
 }
@@ -100,7 +97,8 @@ export function validateSweep(body, limits, prefix = "") {
     add(where, `${where}: Input should be a valid dictionary or object to extract fields from`);
     return errors;
   }
-  for (const key of Object.keys(body)) if (!SWEEP_FIELDS.includes(key)) add(join(prefix, key), extraMessage(join(prefix, key), SWEEP_FIELDS));
+  const fields = limits.fields.sweep;
+  for (const key of Object.keys(body)) if (!fields.includes(key)) add(join(prefix, key), extraMessage(join(prefix, key), fields));
   const kind = body.kind === undefined ? "threshold" : body.kind;
   if (!["threshold", "response"].includes(kind)) add(join(prefix, "kind"), `${join(prefix, "kind")}: Input should be 'threshold' or 'response'`);
   if (body.scenario !== undefined && body.scenario !== null && !limits.scenarios.includes(body.scenario)) {
@@ -132,7 +130,7 @@ export function validateSweep(body, limits, prefix = "") {
   for (const [name, value] of Object.entries(options)) {
     const field = `${optionsField}.${name}`;
     const type = OPTION_TYPES[name];
-    if (type === undefined) add(field, extraMessage(field, Object.keys(OPTION_TYPES)));
+    if (type === undefined) add(field, extraMessage(field, limits.fields.options));
     else if (value === null) continue;
     else if (type === "range") {
       const number = asNumber(value);
@@ -181,8 +179,8 @@ export function validateBatch(body, limits) {
   if (body === null || typeof body !== "object" || Array.isArray(body) || !("sweeps" in body)) {
     return [{ field: "sweeps", msg: 'a batch file holds {"sweeps": [sweep, ...]}' }];
   }
-  const extra = Object.keys(body).filter((k) => k !== "sweeps");
-  if (extra.length) return extra.map((k) => ({ field: k, msg: extraMessage(k, ["sweeps"]) }));
+  const extra = Object.keys(body).filter((k) => !limits.fields.batch.includes(k));
+  if (extra.length) return extra.map((k) => ({ field: k, msg: extraMessage(k, limits.fields.batch) }));
   const items = body.sweeps;
   const count = limits.counts.sweeps;
   if (!Array.isArray(items)) return [{ field: "sweeps", msg: "sweeps: Input should be a valid list" }];

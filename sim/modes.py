@@ -37,7 +37,7 @@ from scipy.spatial.transform import Rotation
 
 from sim import analysis
 from sim.params import LiftParams
-from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
+from sim.scenarios.common import HELD_TYRES
 
 if TYPE_CHECKING:
     from sim.model import LiftModel
@@ -264,11 +264,7 @@ def rigid_stack_modes(model: LiftModel) -> Linearisation:
 def held_params(overrides: dict[str, Any] | None = None) -> LiftParams:
     """The default parameters with the tyres held as on the tilt table (friction 1.0 and a stick
     anchor per tyre), which the modes assume, and any overrides."""
-    held = {
-        "road_friction_override": HIGH_ROAD_FRICTION,
-        "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
-    }
-    return LiftParams.default().with_overrides({**held, **(overrides or {})})
+    return LiftParams.default().with_overrides({**HELD_TYRES, **(overrides or {})})
 
 
 def free_decay_hz(

@@ -17,7 +17,7 @@ from pydantic import BaseModel
 from app.api import figures, run_figures
 from app.api.deps import SessionsDep
 from app.api.routes import ERROR_RESPONSES, RowId, result_rows
-from app.api.schemas import COUNT_RANGES, FIELD_RANGES, MAX_FORCE_CSV_CHARS
+from app.api.schemas import BODY_FIELDS, COUNT_RANGES, FIELD_RANGES, MAX_FORCE_CSV_CHARS
 from app.store import sweeps
 from app.store.db import transaction
 from sim import limits
@@ -62,7 +62,9 @@ class LimitsOut(BaseModel):
     scenarios: list[str]
     response_tests: list[str]
     resolutions: list[str]
+    resolution_help: str
     options: dict[str, dict[str, list[str]]]
+    fields: dict[str, list[str]]
     max_overlaid_sweeps: int
     max_force_csv_chars: int
     messages: dict[str, str]
@@ -92,7 +94,9 @@ def read_limits() -> LimitsOut:
         scenarios=list(limits.SCENARIOS),
         response_tests=list(limits.RESPONSE_TESTS),
         resolutions=RESOLUTIONS,
+        resolution_help=limits.RESOLUTION_HELP,
         options=OPTION_SCOPES,
+        fields=BODY_FIELDS,
         max_overlaid_sweeps=MAX_OVERLAID_SWEEPS,
         max_force_csv_chars=MAX_FORCE_CSV_CHARS,
         messages={

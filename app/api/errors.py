@@ -9,7 +9,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
-from app.api.schemas import COUNT_RANGES, FIELD_RANGES, BatchIn, SweepIn, SweepOptions
+from app.api.schemas import BODY_FIELDS, COUNT_RANGES, FIELD_RANGES
 from app.store.errors import (
     Conflict,
     NotFound,
@@ -42,23 +42,13 @@ def field_path(loc: tuple[Any, ...] | list[Any]) -> str:
     return text or "body"
 
 
-# the keys a request body may hold, for the message on one it may not (pydantic names only the key)
-FIELDS = {
-    "options": tuple(SweepOptions.model_fields),
-    "sweep": tuple(SweepIn.model_fields),
-    "batch": tuple(BatchIn.model_fields),
-}
-
-
-def _allowed_keys(loc: tuple[Any, ...] | list[Any], batch: bool) -> tuple[str, ...]:
+def _allowed_keys(loc: tuple[Any, ...] | list[Any], batch: bool) -> list[str]:
     """The fields of the object that holds the key at `loc` (a sweep's options, a sweep, a
     batch): ('body', 'options', 'x') -> options; ('body', 'sweeps', 0, 'x') -> a sweep."""
     parts = [p for p in loc if p not in ("body", "query", "path")][:-1]
     if parts and parts[-1] == "options":
-        return FIELDS["options"]
-    if batch and not parts:
-        return FIELDS["batch"]
-    return FIELDS["sweep"]
+        return BODY_FIELDS["options"]
+    return BODY_FIELDS["batch" if batch and not parts else "sweep"]
 
 
 def describe_error(error: dict[str, Any], batch: bool = False) -> str:

@@ -145,6 +145,15 @@ class BatchIn(BaseModel):
     )
 
 
+# the keys each request body may hold, for the message on one it may not (pydantic names only the
+# key): app.api.errors words it, GET /api/limits hands the lists to the dashboard's own check
+BODY_FIELDS: dict[str, list[str]] = {
+    "options": list(SweepOptions.model_fields),
+    "sweep": list(SweepIn.model_fields),
+    "batch": list(BatchIn.model_fields),
+}
+
+
 class ProgressOut(BaseModel):
     done: int
     total: int

@@ -37,6 +37,11 @@ HIGH_ROAD_FRICTION = 1.0
 # tyre tangential stick stiffness per wheel, N/m: solid rubber tyres of this size ~1e6 N/m laterally
 # (the value only has to stop creep: lift-off does not depend on where the lift stands)
 ROAD_STICK_STIFFNESS_N_PER_M = 1.0e6
+# the tyres held as the tilt table and the lateral push hold them
+HELD_TYRES = {
+    "road_friction_override": HIGH_ROAD_FRICTION,
+    "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
+}
 
 
 @dataclass
@@ -137,8 +142,7 @@ class Options:
             loads = bool(self.loads)
         over: dict[str, Any] = {"stiffness_ratio": self.stiffness_ratio, "loads_on": loads}
         if high_friction:
-            over["road_friction_override"] = HIGH_ROAD_FRICTION
-            over["road_stick_stiffness_N_per_m"] = ROAD_STICK_STIFFNESS_N_PER_M
+            over.update(HELD_TYRES)
         return LiftParams.default().with_overrides({**over, **self.overrides})
 
     def scale(self, coarse: float, normal: float, fine: float) -> float:

@@ -38,6 +38,10 @@ def test_limits_are_sim_limits_with_the_api_wording(client: TestClient):
     assert body["options"]["drop_height_m"] == {"threshold": ["fall-arrest"], "response": []}
     speed = body["options"]["speed_m_per_s"]
     assert speed == {"threshold": ["pothole"], "response": ["curb", "pothole"]}
+    # the keys each body may hold, which the page's own check names on a key it may not
+    assert body["fields"]["options"] == list(SweepOptions.model_fields)
+    assert body["fields"]["batch"] == ["sweeps"]
+    assert body["resolution_help"] == limits.RESOLUTION_HELP
 
 
 def test_every_sweep_option_has_a_scope_and_the_resolutions_match_the_schema():

@@ -19,6 +19,7 @@ from typing import Any
 import httpx2
 import pytest
 
+from sim import limits
 from tests.app.serving import serving, workers_held
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -171,6 +172,7 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
     page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 800}))
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
+    assert page.inner_text("#resolution-help") == limits.RESOLUTION_HELP
     with httpx2.Client(base_url=served, timeout=30) as api:
         before = len(api.get("/api/sweeps").json())
         for path, bodies, check in [

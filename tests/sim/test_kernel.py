@@ -21,8 +21,8 @@ import pytest
 from sim import terrain
 from sim.assembly import settled_lift
 from sim.model import Accumulator, BodyState, ExternalLoad, LiftModel, Record, kernel_available
+from sim.modes import held_params
 from sim.params import LiftParams
-from sim.scenarios.common import HIGH_ROAD_FRICTION, ROAD_STICK_STIFFNESS_N_PER_M
 from sim.validation import build_test
 
 pytestmark = pytest.mark.skipif(not kernel_available(), reason="the C kernel is not built")
@@ -115,13 +115,7 @@ def test_pothole_with_the_guard_striking_is_bit_identical(monkeypatch: pytest.Mo
 def test_sloped_road_with_stick_anchors_load_and_effect_is_bit_identical(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    params = LiftParams.default().with_overrides(
-        {
-            "road_friction_override": HIGH_ROAD_FRICTION,
-            "road_stick_stiffness_N_per_m": ROAD_STICK_STIFFNESS_N_PER_M,
-            "stiffness_ratio": 2.0,
-        }
-    )
+    params = held_params({"stiffness_ratio": 2.0})
 
     def build() -> LiftModel:
         return settled_lift(params, 3.0, 1e-3, terrain.Plane(math.radians(3.0)))
