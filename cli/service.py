@@ -10,6 +10,8 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -163,9 +165,20 @@ sweep_app = typer.Typer(
 )
 
 
-def _client(server: str, token: str | None) -> httpx2.Client:
+@contextmanager
+def _client(server: str, token: str | None) -> Iterator[httpx2.Client]:
+    """A client for the service; a service that cannot be reached is an error that says so,
+    not a traceback."""
     headers = {"Authorization": f"Bearer {token}"} if token else {}
-    return httpx2.Client(base_url=server.rstrip("/"), headers=headers, timeout=30)
+    base = server.rstrip("/")
+    try:
+        with httpx2.Client(base_url=base, headers=headers, timeout=30) as client:
+            yield client
+    except httpx2.TransportError as exc:
+        raise _fail(
+            f"cannot reach the service at {base} ({type(exc).__name__}: {exc}); start it with "
+            "`./run serve`, or give its URL with --server or SCISSORLIFT_SERVER"
+        ) from exc
 
 
 def _checked(response: httpx2.Response) -> Any:
@@ -176,7 +189,9 @@ def _checked(response: httpx2.Response) -> Any:
             detail = response.text
         if isinstance(detail, list):
             detail = "; ".join(str(d.get("msg", d)) for d in detail)
-        raise _fail(f"{response.status_code}: {detail}")
+        # a refused request (bad input, unknown id, conflict) exits 2 like every command's bad
+        # input; a fault of the service exits 1
+        raise _fail(f"{response.status_code}: {detail}", 2 if response.status_code < 500 else 1)
     return response.json() if "json" in response.headers.get("content-type", "") else response.text
 
 
@@ -191,7 +206,7 @@ def sweep_submit(
     try:
         body = json.loads(file.read_text())
     except json.JSONDecodeError as exc:
-        raise _fail(f"{file}: not valid JSON ({exc})") from exc
+        raise _fail(f"{file}: not valid JSON ({exc})", 2) from exc
     with _client(server, token) as client:
         if isinstance(body, dict) and "sweeps" in body:
             sweeps = _checked(client.post("/api/batches", json=body))["sweeps"]

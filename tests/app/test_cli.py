@@ -83,7 +83,13 @@ def test_submit_batch_and_bad_input(server: str, tmp_path: Path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"scenario": "tilt", "stiffness_ratios": [99]}))
     refused = runner.invoke(cli(), ["sweep", "submit", str(bad), "--server", server])
-    assert refused.exit_code == 1 and "0.05..20" in refused.output
+    assert refused.exit_code == 2 and "0.05..20" in refused.output
+    missing = runner.invoke(cli(), ["sweep", "status", "999999", "--server", server])
+    assert missing.exit_code == 2 and "404" in missing.output
+    broken = tmp_path / "broken.json"
+    broken.write_text("{")
+    unreadable = runner.invoke(cli(), ["sweep", "submit", str(broken), "--server", server])
+    assert unreadable.exit_code == 2 and "not valid JSON" in unreadable.output
 
 
 def test_db_upgrade_and_refusal_of_old_schema(empty_database_url: str):
@@ -102,3 +108,15 @@ def test_serve_refuses_public_binding_without_token(tmp_path: Path, monkeypatch)
     url = f"sqlite:///{tmp_path / 'x.db'}"
     refused = runner.invoke(cli(), ["serve", "--host", "0.0.0.0", "--db", url, "--workers", "0"])
     assert refused.exit_code == 2 and "SCISSORLIFT_API_TOKEN" in refused.output
+
+
+def test_an_unreachable_service_is_an_error_not_a_traceback(tmp_path: Path):
+    sweep = tmp_path / "sweep.json"
+    sweep.write_text(json.dumps({"scenario": "tilt", "stiffness_ratios": [1.0]}))
+    url = f"http://127.0.0.1:{free_port()}"  # nothing listens there
+    for args in (["sweep", "submit", str(sweep)], ["sweep", "status", "1"]):
+        result = runner.invoke(cli(), [*args, "--server", url])
+        assert result.exit_code == 1, result.output
+        assert f"cannot reach the service at {url}" in result.output
+        assert "Traceback" not in result.output and result.exception is not None
+        assert isinstance(result.exception, SystemExit)
