@@ -18,32 +18,79 @@ function figurePath(ids) {
   return ids.length === 1 ? `/sweeps/${ids[0]}/figure` : `/figures/sweeps?${ids.map((i) => `ids=${i}`).join("&")}`;
 }
 
-function pointsTable(sweep, rows) {
+// The threshold at SR 1 from a sweep's successful points: the point itself, else linear in log SR
+// between the two points that bracket SR 1; null when the sweep does not reach across SR 1.
+export function atUnitRatio(rows) {
+  const ok = rows.filter((r) => r.success && Number.isFinite(r.threshold)).sort((a, b) => a.stiffness_ratio - b.stiffness_ratio);
+  const exact = ok.find((r) => Math.abs(r.stiffness_ratio - 1) < 1e-9);
+  if (exact) return exact.threshold;
+  const above = ok.findIndex((r) => r.stiffness_ratio > 1);
+  if (above <= 0) return null;
+  const [lo, hi] = [ok[above - 1], ok[above]];
+  const t = -Math.log(lo.stiffness_ratio) / Math.log(hi.stiffness_ratio / lo.stiffness_ratio);
+  return lo.threshold + t * (hi.threshold - lo.threshold);
+}
+
+// "+4.2" / "−4.2" (per cent): how far `value` lies from `reference`; "–" when either is missing or zero.
+export function percentFrom(value, reference) {
+  if (!Number.isFinite(value) || !Number.isFinite(reference) || reference === 0) return "–";
+  const change = (100 * (value - reference)) / Math.abs(reference);
+  const text = Math.abs(change).toFixed(1);
+  return `${Number(text) === 0 ? "±" : change > 0 ? "+" : "−"}${text}`;
+}
+
+// The thesis model's value at a ratio, from the figure's thesis trace (already in the result's unit).
+function thesisAt(thesis, ratio) {
+  const i = thesis ? thesis.x.findIndex((x) => Math.abs(x - ratio) <= 1e-9 * Math.max(1, ratio)) : -1;
+  return i >= 0 ? thesis.y[i] : null;
+}
+
+function pointsTable(sweep, rows, thesis) {
   const response = sweep.kind === "response";
   const unit = rows.find((r) => r.unit)?.unit;
   const inUnit = (label) => (unit ? `${label} (${unit})` : label);
   const head = response
     ? ["SR (–)", "Pitch frequency (Hz)", "Log decrement (–)", "Result", "Run"]
-    : ["SR (–)", inUnit("Threshold"), inUnit("ISO 16368 rigid"), "Simulations", "Wall time (s)", "Result", "Run"];
+    : ["SR (–)", inUnit("Threshold"), "vs SR 1 (%)", inUnit("Thesis model"), "vs thesis (%)",
+       inUnit("ISO 16368 rigid"), "vs rigid (%)", "Simulations", "Wall time (s)", "Result", "Run"]; // fmt: skip
+  const unitRatio = response ? null : atUnitRatio(rows);
   const body = rows.map((r) => {
     const metrics = r.metrics || {};
     const run = r.has_timeseries ? el("a", { href: `/run.html?result=${r.result_id}&sweep=${sweep.id}` }, `Run ${r.result_id}`) : "–";
     const outcome = r.success ? (r.reused ? "ok (reused)" : "ok") : el("span", { class: "error-text" }, r.message || "failed");
+    const reported = r.success ? r.threshold : null;
+    const theirs = thesisAt(thesis, r.stiffness_ratio);
     const cells = response
       ? [fmt(r.stiffness_ratio, 3), fmt(metrics.pitch_frequency_hz), fmt(metrics.log_decrement, 3), outcome, run]
-      : [fmt(r.stiffness_ratio, 3), fmt(r.threshold), fmt(r.iso16368_rigid), fmt(r.simulations), fmt(r.wall_s, 3), outcome, run];
+      : [fmt(r.stiffness_ratio, 3), fmt(reported), percentFrom(reported, unitRatio), fmt(theirs),
+         percentFrom(reported, theirs), fmt(r.iso16368_rigid), percentFrom(reported, r.iso16368_rigid),
+         fmt(r.simulations), fmt(r.wall_s, 3), outcome, run]; // fmt: skip
     return el("tr", { "data-result-id": r.result_id }, cells.map((c, i) => el("td", { class: i < cells.length - 2 ? "num" : null }, c)));
   });
+  const note = response
+    ? null
+    : el(
+        "p",
+        { class: "table-note" },
+        "vs SR 1: the change from this sweep's value at SR 1 (read between the two nearest ratios on the log axis " +
+          "when SR 1 is not in the sweep), i.e. what softer (worn) or stiffer base connections do to the threshold. " +
+          "vs thesis and vs rigid: how far ours lies from the thesis's ADAMS model and from the ISO 16368 rigid-body value.",
+      );
   return el(
     "div",
-    { class: "table-wrap", tabindex: "0", "aria-label": `Points of sweep ${sweep.id}` },
+    {},
     el(
-      "table",
-      { "data-sweep-id": sweep.id },
-      el("caption", {}, `Sweep ${sweep.id}: ${sweep.scenario}, ${progressText(sweep.progress)}`),
-      el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))),
-      el("tbody", {}, body.length ? body : el("tr", {}, el("td", { colspan: head.length }, "No results yet."))),
+      "div",
+      { class: "table-wrap", tabindex: "0", "aria-label": `Points of sweep ${sweep.id}` },
+      el(
+        "table",
+        { "data-sweep-id": sweep.id },
+        el("caption", {}, `Sweep ${sweep.id}: ${sweep.scenario}, ${progressText(sweep.progress)}`),
+        el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))),
+        el("tbody", {}, body.length ? body : el("tr", {}, el("td", { colspan: head.length }, "No results yet."))),
+      ),
     ),
+    note,
   );
 }
 
@@ -87,7 +134,8 @@ async function draw(ids, fetched = fetchAll(ids)) {
   const [sweeps, figure, results] = await fetched;
   await drawFigure($("plot"), figure);
   if (!timings.first_drawn_ms) timings.first_drawn_ms = performance.now();
-  $("points").replaceChildren(...sweeps.map((s, i) => pointsTable(s, results[i])));
+  const thesis = figure.data.find((t) => t.meta?.role === "thesis" && t.x?.length);
+  $("points").replaceChildren(...sweeps.map((s, i) => pointsTable(s, results[i], thesis)));
   if (sweeps[0].kind === "response") {
     $("plot-caption").textContent =
       "Pitch frequency and log decrement of each response run against bushing stiffness ratio (log axis). " +

@@ -8,6 +8,7 @@ each page under the test's tmp dir and test-artifacts/ (git-ignored).
 from __future__ import annotations
 
 import json
+import math
 import re
 import shutil
 import statistics
@@ -80,6 +81,19 @@ def plotted(page: Any, role: str = "sweep") -> list[dict[str, Any]]:
              .map(t => ({x: Array.from(t.x), y: Array.from(t.y), meta: t.meta, name: t.name}))""",
         role,
     )
+
+
+def table_columns(page: Any, sweep_id: int) -> dict[str, list[str]]:
+    """The points table of a sweep page, column header -> the cells' texts."""
+    table = page.locator(f'table[data-sweep-id="{sweep_id}"]')
+    heads = table.locator("thead th").all_inner_texts()
+    rows = [r.locator("td").all_inner_texts() for r in table.locator("tbody tr").all()]
+    return {h: [row[i] for row in rows] for i, h in enumerate(heads)}
+
+
+def percent_cell(text: str) -> float | None:
+    """'+4.2' / '−4.2' / '±0.0' (per cent) -> a number; '–' (nothing to compare) -> None."""
+    return None if text == "–" else float(text.replace("−", "-").replace("±", ""))
 
 
 def submit_through_the_form(page: Any, fill: dict[str, str]) -> int:
@@ -299,6 +313,22 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert "stiffness ratio" in layout["xaxis"]["title"]["text"].lower()
     assert layout["yaxis"]["title"]["text"] == "Tilt-table rollover angle (deg)"
     assert page.locator(f'table[data-sweep-id="{sweep_id}"] tbody tr').count() == 6
+    # Beside each point: the change from SR 1 (the sweep has 0.956 and 2.09, so SR 1 is read
+    # between them on the log axis), the thesis's value where it has one, the rigid value.
+    columns = table_columns(page, sweep_id)
+    ys = [r["threshold"] for r in results]
+    t = math.log(1 / 0.956) / math.log(2.09 / 0.956)
+    at_one = ys[2] + t * (ys[3] - ys[2])
+    thesis_at = {0.2: 6.55, 10: 7.39}
+    for i, r in enumerate(results):
+        y, rigid, theirs = r["threshold"], r["iso16368_rigid"], thesis_at.get(r["stiffness_ratio"])
+        shown = {c: percent_cell(columns[c][i]) for c in ("vs SR 1 (%)", "vs rigid (%)")}
+        assert shown["vs SR 1 (%)"] == pytest.approx(100 * (y / at_one - 1), abs=0.051)
+        assert shown["vs rigid (%)"] == pytest.approx(100 * (y / rigid - 1), abs=0.051)
+        assert columns["Thesis model (deg)"][i] == (str(theirs) if theirs else "–")
+        vs_thesis = percent_cell(columns["vs thesis (%)"][i])
+        assert vs_thesis == (pytest.approx(100 * (y / theirs - 1), abs=0.051) if theirs else None)
+    assert (percent_cell(columns["vs SR 1 (%)"][0]) or 0) < -5  # softer base, earlier tip (4.2)
     # Hovering a point shows what produced it.
     point = page.locator("#plot .scatterlayer .trace").first.locator(".point").nth(2)
     box = point.bounding_box()
