@@ -198,10 +198,11 @@ def register(app: typer.Typer) -> None:
         if as_json:
             print(json.dumps({"rows": rows, "wall_s": round(wall, 2), "jobs": jobs}))
             return
+        processes = f"{jobs} process" + ("es" if jobs > 1 else "")
         table = Table(
-            title=f"Chapter 4 reproduced ({len(rows)} thresholds, {wall:.0f} s, {jobs} jobs)"
+            title=f"Chapter 4 reproduced ({len(rows)} thresholds, {wall:.0f} s, {processes})"
         )
-        for col in ("scenario", "SR", "ours", "thesis", "ISO rigid", "sims", "wall s"):
+        for col in ("scenario", "SR", "ours", "thesis", "vs thesis", "ISO rigid", "sims", "wall s"):
             table.add_column(col, justify="right")
         for r in rows:
             label = r["scenario"] + (f" {r['drop_height_m']} m" if r.get("drop_height_m") else "")
@@ -210,6 +211,7 @@ def register(app: typer.Typer) -> None:
                 f"{r['stiffness_ratio']:g}",
                 _fmt(r["threshold"], r["unit"]),
                 _fmt(r["thesis"], r["unit"]),
+                _percent_from(r["threshold"], r["thesis"]),
                 _fmt(r["iso16368_rigid"], r["unit"]),
                 str(r["simulations"]),
                 f"{r['wall_s']:.1f}",
@@ -254,6 +256,13 @@ def _run_all(
                 )
                 progress.advance(bar)
     return rows
+
+
+def _percent_from(value: float | None, reference: float | None) -> str:
+    """'+1.4 %': how far ours lies from the thesis's value; '-' where it gives none."""
+    if value is None or not reference:
+        return "-"
+    return f"{100 * (value / reference - 1):+.1f} %"
 
 
 def _fmt(value: float | None, unit: str) -> str:

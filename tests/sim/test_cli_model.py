@@ -93,3 +93,19 @@ def test_modes_rejects_bad_input_naming_the_field(args, field, allowed):
     out = run("modes", *args)
     assert out.returncode == 2
     assert f"{field}=" in out.stdout + out.stderr and allowed in out.stdout + out.stderr
+
+
+def test_reproduce_puts_the_thesis_and_our_deviation_from_it_beside_each_threshold():
+    """`reproduce` (issue 3's interface) on a quick subset: the JSON rows carry the thesis's value
+    where it gives one, and the table prints our deviation from it."""
+    args = ("reproduce", "--ratios", "0.5,1", "--scenarios", "tilt", "--resolution", "coarse")
+    out = run(*args, "--json")
+    assert out.returncode == 0, out.stderr
+    rows = {r["stiffness_ratio"]: r for r in json.loads(out.stdout)["rows"]}
+    assert rows[1.0]["thesis"] == 7.21 and rows[0.5]["thesis"] is None  # thesis gives 0.2, 1, 10
+    assert rows[0.5]["threshold"] < rows[1.0]["threshold"] < rows[1.0]["iso16368_rigid"]
+    table = run(*args)
+    assert table.returncode == 0, table.stderr
+    deviation = 100 * (rows[1.0]["threshold"] / 7.21 - 1)
+    line = next(ln for ln in table.stdout.splitlines() if "7.21 deg" in ln)
+    assert f"{deviation:+.1f} %" in line, table.stdout
