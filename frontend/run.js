@@ -11,21 +11,34 @@ function labelled(name) {
   return [name.replace(/_/g, " "), "–"];
 }
 
-function metricsTable(row) {
-  const results = [];
-  if (row && row.threshold !== null && row.threshold !== undefined) {
-    results.push(["threshold", row.threshold, row.unit || "–"], ["ISO 16368 rigid value", row.iso16368_rigid, row.unit || "–"]);
+function measuredText(target) {
+  if (!target || target.measured_low === null || target.measured_low === undefined) return "–";
+  return target.measured_low === target.measured_high ? fmt(target.measured_low) : `${fmt(target.measured_low)}–${fmt(target.measured_high)}`;
+}
+
+// Ours beside the thesis: a threshold with the thesis model's value at this SR; a response run's
+// metrics with section 4.1's thesis model (at SR 1) and measured values, where the thesis has them.
+function metricsTable(result) {
+  const validation = result.thesis_validation || {};
+  const lines = [];
+  if (result.threshold !== null && result.threshold !== undefined) {
+    lines.push(["threshold", result.threshold, result.unit || "–", fmt(result.thesis_threshold), "–"]);
+    lines.push(["ISO 16368 rigid value", result.iso16368_rigid, result.unit || "–", "–", "–"]);
   }
-  const resultRows = results.map(([label, value, unit]) => el("tr", {}, el("th", { scope: "row" }, label), el("td", { class: "num" }, fmt(value)), el("td", {}, unit)));
-  const rows = resultRows.concat(Object.entries((row && row.metrics) || {}).map(([name, value]) => {
+  for (const [name, value] of Object.entries(result.metrics || {})) {
     const [label, unit] = labelled(name);
-    return el("tr", {}, el("th", { scope: "row" }, label), el("td", { class: "num" }, fmt(value)), el("td", {}, unit));
-  }));
-  if (!rows.length) return el("p", {}, "This run stored no metrics.");
+    const target = validation[name];
+    lines.push([label, value, unit, fmt(target?.thesis_model), measuredText(target)]);
+  }
+  if (!lines.length) return el("p", {}, "This run stored no metrics.");
+  const head = ["Metric", "Ours", "Thesis model", "Measured (thesis 4.1)", "Unit"];
+  const rows = lines.map(([label, value, unit, thesis, measured]) =>
+    el("tr", { "data-metric": label }, el("th", { scope: "row" }, label), el("td", { class: "num" }, fmt(value)), el("td", { class: "num" }, thesis), el("td", { class: "num" }, measured), el("td", {}, unit)),
+  );
   return el(
     "div",
     { class: "table-wrap", tabindex: "0", "aria-label": "Metrics" },
-    el("table", {}, el("thead", {}, el("tr", {}, ["Metric", "Value", "Unit"].map((h) => el("th", { scope: "col" }, h)))), el("tbody", {}, rows)),
+    el("table", {}, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))), el("tbody", {}, rows)),
   );
 }
 
@@ -36,7 +49,7 @@ async function main() {
   const hasSweep = Number.isInteger(sweepId) && sweepId > 0;
   const valid = Number.isInteger(resultId) && resultId > 0;
   const fetched = valid // under way while plotly.js is evaluated
-    ? Promise.all([api(`/results/${resultId}/figure`), hasSweep ? api(`/sweeps/${sweepId}/results`) : Promise.resolve([])])
+    ? Promise.all([api(`/results/${resultId}/figure`), api(`/results/${resultId}`)])
     : null;
   fetched?.catch(() => {}); // reported below
   await domReady();
@@ -53,19 +66,20 @@ async function main() {
   $("download").href = `/api/results/${resultId}/timeseries`;
   $("download").setAttribute("download", `run-${resultId}.json`);
   try {
-    const [figure, rows] = await fetched;
+    const [figure, result] = await fetched;
     await drawFigure($("plot"), figure);
-    const row = rows.find((r) => r.result_id === resultId);
-    $("title").textContent = `Run ${resultId}${row ? `: SR ${fmt(row.stiffness_ratio, 3)}` : ""}`;
+    $("title").textContent = `Run ${resultId}: ${result.scenario ?? result.kind} at SR ${fmt(result.stiffness_ratio, 3)}`;
     document.title = `Run ${resultId} · scissorlift`;
-    const prov = row?.provenance || {};
+    if (!hasSweep && result.sweep_ids.length) {
+      $("back").href = `/sweep.html?ids=${result.sweep_ids[0]}`;
+      $("back").textContent = `← Sweep ${result.sweep_ids[0]}`;
+    }
+    const prov = result.provenance || {};
     setStatus(
       $("summary"),
-      row
-        ? `Computed by code ${prov.code_version ?? "unknown"} on ${prov.engine ?? "unknown engine"}, time step ${prov.time_step_s ?? "?"} s, parameters ${String(prov.params_hash ?? "unknown").slice(0, 12)}.`
-        : "",
+      `Computed by code ${prov.code_version ?? "unknown"} on ${prov.engine ?? "unknown engine"}, time step ${prov.time_step_s ?? "?"} s, parameters ${String(prov.params_hash ?? "unknown").slice(0, 12)}.`,
     );
-    $("metrics").replaceChildren(metricsTable(row));
+    $("metrics").replaceChildren(metricsTable(result));
   } catch (error) {
     nothing(`Could not draw the run: ${error.message}`);
     $("plot").dataset.state = "error";

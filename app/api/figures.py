@@ -386,14 +386,26 @@ def response_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
     return fig
 
 
+# Our response metrics and where thesis_results.json's dynamic_validation keeps each (a key, or a
+# key prefix): the thesis model's value at SR 1 and the measured value or range (section 4.1).
+VALIDATION_METRIC_KEYS = {
+    "pitch_frequency_hz": "pitch_frequency_Hz",
+    "log_decrement": "log_decrement",
+    "lateral_frequency_hz": "lateral_frequency_Hz",
+    "vertical_frequency_hz": "vertical_frequency_Hz",
+}
+
+
 def _validation_value(
     test: dict[str, Any], metric: str
 ) -> tuple[float | None, tuple[float, float] | None] | None:
     """(thesis model value, measured range) of a dynamic-validation metric, if the thesis has it."""
-    if metric == "pitch_frequency_hz":
-        entry = test.get("pitch_frequency_Hz")
-    else:
-        entry = next((v for k, v in test.items() if k.startswith("log_decrement")), None)
+    key = VALIDATION_METRIC_KEYS.get(metric)
+    if key is None:
+        return None
+    entry = next((v for k, v in test.items() if k.startswith(key)), None)
+    if isinstance(entry, list):  # "vertical_frequency_Hz_measured_range": [4.08, 6.75]
+        entry = {"measured_range": entry}
     if not isinstance(entry, dict):
         return None
     model = entry.get("thesis_model")
@@ -402,6 +414,29 @@ def _validation_value(
         measured = [measured, measured]
     span = (float(measured[0]), float(measured[1])) if measured else None
     return (float(model) if model is not None else None), span
+
+
+def validation_targets(test: str) -> dict[str, dict[str, float | None]]:
+    """The thesis's section 4.1 values for a response test's metrics, each in the metric's own
+    unit: {"pitch_frequency_hz": {"thesis_model": 1.1, "measured_low": 1.08, ...}}."""
+    validation = thesis_results()["dynamic_validation"].get(VALIDATION_KEYS.get(test, test), {})
+    targets: dict[str, dict[str, float | None]] = {}
+    for metric in VALIDATION_METRIC_KEYS:
+        found = _validation_value(validation, metric)
+        if found is None:
+            continue
+        model, measured = found
+        low, high = measured if measured else (None, None)
+        targets[metric] = {"thesis_model": model, "measured_low": low, "measured_high": high}
+    return targets
+
+
+def thesis_threshold(scenario: str, ratio: float, unit: str) -> float | None:
+    """The thesis model's threshold at this stiffness ratio, in `unit`, where it gives one."""
+    if scenario not in SCENARIOS:
+        return None
+    xs, ys = thesis_points(scenario, unit)
+    return next((y for x, y in zip(xs, ys, strict=True) if math.isclose(x, ratio)), None)
 
 
 def metric_value(metrics: dict[str, Any], name: str) -> float | None:

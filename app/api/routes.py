@@ -10,6 +10,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, File, Path, Query, Response, UploadFile, status
 from sqlalchemy.orm import Session
 
+from app.api import figures
 from app.api.deps import SessionsDep, SettingsDep, TokenDep
 from app.api.schemas import (
     MAX_FORCE_CSV_CHARS,
@@ -21,9 +22,11 @@ from app.api.schemas import (
     PointOut,
     ProgressOut,
     ResultOut,
+    StoredResultOut,
     SweepIn,
     SweepOut,
     TimeseriesOut,
+    ValidationTargetOut,
     parse_force_csv,
 )
 from app.settings import Settings
@@ -220,6 +223,47 @@ def read_timeseries(result_id: RowId, sessions: SessionsDep):
     with transaction(sessions) as session:
         series = sweeps.get_timeseries(session, result_id)
         return TimeseriesOut(result_id=result_id, columns=series.columns, data=series.data)
+
+
+@router.get("/results/{result_id}", response_model=StoredResultOut)
+def read_result(result_id: RowId, sessions: SessionsDep) -> StoredResultOut:
+    """One stored result with the thesis's values beside ours and the sweeps that hold it."""
+    with transaction(sessions) as session:
+        result = sweeps.get_result(session, result_id)
+        jobs = sweeps.jobs_of_result(session, result_id)
+        has_series = sweeps.has_timeseries(session, result_id)
+    payload = result.payload
+    spec = jobs[0].spec if jobs else {}
+    # a threshold names its scenario, a response run its test (the job spec, if the payload not)
+    named = next((d[k] for d in (payload, spec) for k in ("scenario", "test") if d.get(k)), None)
+    scenario = str(named) if named else None
+    thesis = None
+    if result.kind == "threshold" and scenario and result.unit:
+        thesis = figures.thesis_threshold(scenario, result.stiffness_ratio, result.unit)
+    validation = {}
+    if result.kind == "response" and scenario:
+        validation = figures.validation_targets(scenario)
+    return StoredResultOut(
+        result_id=result.id,
+        kind=result.kind,
+        scenario=scenario,
+        stiffness_ratio=result.stiffness_ratio,
+        threshold=result.threshold,
+        unit=result.unit,
+        thesis_threshold=thesis,
+        iso16368_rigid=result.iso16368_rigid,
+        simulations=result.simulations,
+        wall_s=result.wall_s,
+        success=result.success,
+        message=result.message,
+        has_timeseries=has_series,
+        metrics=payload.get("metrics"),
+        thesis_validation={k: ValidationTargetOut(**v) for k, v in validation.items()},
+        criterion=payload.get("criterion"),
+        details=payload.get("details"),
+        provenance=payload.get("provenance"),
+        sweep_ids=sorted({job.sweep_id for job in jobs}),
+    )
 
 
 @router.post("/force-histories", response_model=ForceHistoryOut)

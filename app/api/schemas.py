@@ -205,6 +205,44 @@ class ResultOut(BaseModel):
     provenance: dict[str, Any] | None
 
 
+class ValidationTargetOut(BaseModel):
+    """The thesis's section 4.1 value for one response metric, in that metric's unit."""
+
+    thesis_model: float | None = Field(None, description="the thesis's ADAMS model at SR 1")
+    measured_low: float | None = Field(None, description="measured on the real lift: low end")
+    measured_high: float | None = Field(None, description="measured: high end (= low if one)")
+
+
+class StoredResultOut(BaseModel):
+    """One stored result, shared by every sweep that asked for the same inputs, with the thesis's
+    values beside ours. `threshold`, `iso16368_rigid` and `thesis_threshold` are in `unit`;
+    each metric's unit ends its name."""
+
+    result_id: int
+    kind: str
+    scenario: str | None = Field(None, description="the threshold scenario or response test")
+    stiffness_ratio: float
+    threshold: float | None
+    unit: str | None
+    thesis_threshold: float | None = Field(
+        None, description="the thesis model's threshold at this stiffness ratio, if it gives one"
+    )
+    iso16368_rigid: float | None
+    simulations: int | None
+    wall_s: float | None
+    success: bool
+    message: str
+    has_timeseries: bool
+    metrics: dict[str, Any] | None
+    thesis_validation: dict[str, ValidationTargetOut] = Field(
+        default_factory=dict, description="response runs: section 4.1's values per metric"
+    )
+    criterion: str | None = None
+    details: dict[str, Any] | None = None
+    provenance: dict[str, Any] | None
+    sweep_ids: list[int] = Field(description="the sweeps whose points this result is")
+
+
 class PointOut(BaseModel):
     job_id: int
     stiffness_ratio: float

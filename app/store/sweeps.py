@@ -212,6 +212,16 @@ def get_timeseries(session: Session, result_id: int) -> Timeseries:
     return series
 
 
+def jobs_of_result(session: Session, result_id: int) -> list[Job]:
+    """The jobs (points of sweeps) whose result this is, oldest first."""
+    return list(session.scalars(select(Job).where(Job.result_id == result_id).order_by(Job.id)))
+
+
+def has_timeseries(session: Session, result_id: int) -> bool:
+    found = session.scalar(select(Timeseries.id).where(Timeseries.result_id == result_id))
+    return found is not None
+
+
 def get_result(session: Session, result_id: int) -> Result:
     result = session.get(Result, result_id)
     if result is None:

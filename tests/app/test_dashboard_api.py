@@ -103,6 +103,50 @@ def test_result_figure_draws_the_time_series(client: TestClient, store: Store):
     assert client.get("/api/results/999/figure").status_code == 404
 
 
+def test_a_stored_result_is_read_with_the_thesis_beside_it(client: TestClient, store: Store):
+    """GET /api/results/{id}: one stored result, the sweeps that share it, and the thesis's
+    value at its ratio (a threshold) or section 4.1's values per metric (a response run)."""
+    first = client.post("/api/sweeps", json=TILT).json()["id"]  # SR 0.5, 1, 2
+    run_queued_jobs(store)
+    again = client.post("/api/sweeps", json={**TILT, "stiffness_ratios": [1]}).json()["id"]
+    rows = {r["stiffness_ratio"]: r for r in client.get(f"/api/sweeps/{first}/results").json()}
+    at_one = client.get(f"/api/results/{rows[1.0]['result_id']}").json()
+    assert at_one["sweep_ids"] == [first, again]  # the second sweep reused the point
+    assert at_one["scenario"] == "tilt" and at_one["kind"] == "threshold"
+    assert at_one["threshold"] == rows[1.0]["threshold"] and at_one["unit"] == "deg"
+    assert at_one["thesis_threshold"] == 7.21  # thesis section 4.2, SR 1
+    assert at_one["provenance"] == rows[1.0]["provenance"] and at_one["has_timeseries"] is False
+    assert client.get(f"/api/results/{rows[0.5]['result_id']}").json()["thesis_threshold"] is None
+    body = {"kind": "response", "test": "pothole", "stiffness_ratios": [1], "options": {}}
+    response_sweep = client.post("/api/sweeps", json=body).json()["id"]
+    run_queued_jobs(store)
+    (run,) = client.get(f"/api/sweeps/{response_sweep}/results").json()
+    stored = client.get(f"/api/results/{run['result_id']}").json()
+    assert stored["scenario"] == "pothole" and stored["has_timeseries"] is True
+    assert stored["thesis_validation"]["lateral_frequency_hz"] == {
+        "thesis_model": 0.58, "measured_low": 0.56, "measured_high": 0.56,
+    }  # fmt: skip
+    assert stored["thesis_validation"]["log_decrement"]["thesis_model"] == 0.26
+    missing = client.get("/api/results/999")
+    assert missing.status_code == 404 and "result 999" in missing.json()["detail"]
+
+
+def test_the_curb_validation_targets_are_section_4_1s():
+    from app.api.figures import validation_targets
+
+    curb = validation_targets("curb")
+    assert curb["pitch_frequency_hz"] == {
+        "thesis_model": 1.1, "measured_low": 1.08, "measured_high": 1.25,
+    }  # fmt: skip
+    assert curb["log_decrement"] == {
+        "thesis_model": 0.36, "measured_low": 0.24, "measured_high": 0.24,
+    }  # fmt: skip
+    assert curb["vertical_frequency_hz"] == {
+        "thesis_model": None, "measured_low": 4.08, "measured_high": 6.75,
+    }  # fmt: skip
+    assert "lateral_frequency_hz" not in curb  # the thesis reports no lateral response there
+
+
 def test_plotly_js_is_served_from_the_installed_package(client: TestClient):
     served = client.get("/vendor/plotly.min.js")
     assert served.status_code == 200

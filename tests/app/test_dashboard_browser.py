@@ -431,6 +431,16 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert all(len(t["y"]) == len(signals[0]["x"]) > 500 for t in signals)  # 3 s at 200 Hz
     assert plotted(page, "envelope"), "the log decrement is not marked"
     assert f"pitch {marked['metrics']['pitch_frequency_hz']:.2f} Hz" in page.inner_text("#plot")
+    # The metrics beside the thesis's section 4.1 values (curb: model 1.1 Hz, measured 1.08-1.25).
+    pitch = page.locator('#metrics tr[data-metric="pitch frequency"] td').all_inner_texts()
+    ours = marked["metrics"]["pitch_frequency_hz"]
+    assert pitch[1:] == ["1.1", "1.08–1.25", "Hz"] and float(pitch[0]) == pytest.approx(ours, 1e-3)
+    decrement = page.locator('#metrics tr[data-metric="log decrement"] td').all_inner_texts()
+    assert decrement[1:3] == ["0.36", "0.24"]
+    page.goto(f"{served}/run.html?result={marked['result_id']}")  # no ?sweep: found from the run
+    page.wait_for_selector("#plot[data-state=drawn]")
+    assert page.get_attribute("#back", "href") == f"/sweep.html?ids={curb}"
+    assert page.locator('#metrics tr[data-metric="pitch frequency"]').count() == 1
     screenshot(page, tmp_path, "dashboard-run.png")
 
     # The fall arrest's run page adds the input force under the accelerations (thesis Fig. 12).
