@@ -75,9 +75,12 @@ async function main() {
       $("back").textContent = `← Sweep ${result.sweep_ids[0]}`;
     }
     const prov = result.provenance || {};
+    // a fall arrest steps its model finer than the requested step (docs/model.md): say both
+    const modelStep = prov.conditions?.model_time_step_s;
+    const step = `time step ${prov.time_step_s ?? "?"} s${modelStep && modelStep !== prov.time_step_s ? ` (model stepped at ${modelStep} s)` : ""}`;
     setStatus(
       $("summary"),
-      `Computed by code ${prov.code_version ?? "unknown"} on ${prov.engine ?? "unknown engine"}, time step ${prov.time_step_s ?? "?"} s, parameters ${String(prov.params_hash ?? "unknown").slice(0, 12)}.`,
+      `Computed by code ${prov.code_version ?? "unknown"} on ${prov.engine ?? "unknown engine"}, ${step}, parameters ${String(prov.params_hash ?? "unknown").slice(0, 12)}.`,
     );
     $("metrics").replaceChildren(metricsTable(result));
   } catch (error) {

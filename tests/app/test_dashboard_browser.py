@@ -449,6 +449,8 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     page.wait_for_selector("#plot[data-state=drawn]")
     columns = [t["meta"]["column"] for t in plotted(page, "signal")]
     assert columns == ["accel_x_m_per_s2", "accel_y_m_per_s2", "accel_z_m_per_s2", "input_force_N"]
+    model_step = fall_run["provenance"]["conditions"]["model_time_step_s"]  # finer than asked
+    assert f"(model stepped at {model_step} s)" in page.inner_text("#summary")
     screenshot(page, tmp_path, "dashboard-run-fall-arrest.png")
     assert console.errors == []
 
