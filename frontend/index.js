@@ -209,15 +209,29 @@ function sweepRow(sweep) {
     el("td", {}, el("a", { href: `/sweep.html?ids=${sweep.id}` }, `Sweep ${sweep.id}`)),
     el("td", {}, `${sweep.scenario}${sweep.kind === "response" ? " (response)" : ""}`),
     el("td", { class: "num" }, fmtRatios(sweep.stiffness_ratios)),
+    el("td", { class: "options-cell" }, optionsText(sweep.options)),
     el("td", {}, el("span", { class: `badge ${sweep.status}` }, sweep.status)),
     el(
       "td",
-      { class: "progress-cell" },
-      el("progress", { max: p.total || 1, value: finished, "aria-label": `Sweep ${sweep.id} progress` }),
-      el("span", { class: "progress-text" }, progressText(p)),
+      {},
+      el(
+        "div",
+        { class: "progress-cell" }, // a flex box inside the cell: a flex <td> loses its row's border
+        el("progress", { max: p.total || 1, value: finished, "aria-label": `Sweep ${sweep.id} progress` }),
+        el("span", { class: "progress-text" }, progressText(p)),
+      ),
     ),
     el("td", {}, el("time", { datetime: sweep.created_at }, fmtTime(sweep.created_at))),
   );
+}
+
+// What sets a sweep apart from others of its scenario, as its figure's legend says it:
+// "resolution coarse, drop_height_m 3.35"; a user's force history is named, not printed.
+function optionsText(options) {
+  const shown = Object.entries(options || {})
+    .sort(([a], [b]) => a.localeCompare(b))
+    .map(([key, value]) => (key === "force_csv" ? "force_csv (given)" : `${key} ${typeof value === "object" ? JSON.stringify(value) : value}`));
+  return shown.length ? shown.join(", ") : "defaults";
 }
 
 function updateCompare() {
@@ -235,7 +249,7 @@ async function refresh() {
     state.sweeps = await api("/sweeps?limit=100");
     const tbody = $("sweeps").querySelector("tbody");
     tbody.replaceChildren(...state.sweeps.map(sweepRow));
-    if (!state.sweeps.length) tbody.append(el("tr", {}, el("td", { colspan: 7 }, "No sweeps yet: submit one below.")));
+    if (!state.sweeps.length) tbody.append(el("tr", {}, el("td", { colspan: 8 }, "No sweeps yet: submit one below.")));
     active = state.sweeps.some((s) => !FINAL.has(s.status));
     setStatus($("list-status"), active ? "Workers are running: progress updates every second." : "");
     updateCompare();

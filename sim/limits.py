@@ -70,9 +70,10 @@ SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
 RESPONSE_TESTS = ("curb", "pothole")
 # what a resolution costs, said alike by the API, the CLI (docs/model.md, "Static lift-off")
 RESOLUTION_HELP = (
-    "coarse is a quicker look (coarser searches; ramps of 0.4 deg/s and 10 N/s, which read tilt "
-    "within 0.9 % and lateral force within 0.25 % of the static lift-off), normal the thesis's "
-    "rates and the resolutions of issue 3 (within 0.4 %), fine finer still"
+    "coarse is a quicker look (curb to 0.05 m/s, pothole to 1 mm; ramps of 0.4 deg/s and 10 N/s, "
+    "which read tilt within 0.9 % and lateral force within 0.25 % of the static lift-off); normal "
+    "ramps at the thesis's 0.2 deg/s and at 5 N/s (both within 0.4 %) and searches curb to 0.005 "
+    "m/s and pothole to 0.1 mm; fine halves every step and rate"
 )
 
 

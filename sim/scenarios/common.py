@@ -145,9 +145,6 @@ class Options:
             over.update(HELD_TYRES)
         return LiftParams.default().with_overrides({**over, **self.overrides})
 
-    def scale(self, coarse: float, normal: float, fine: float) -> float:
-        return {"coarse": coarse, "normal": normal, "fine": fine}[self.resolution]
-
 
 @dataclass(frozen=True)
 class TippingAxis:

@@ -391,6 +391,9 @@ def test_a_sweep_submitted_in_the_page_is_followed_plotted_and_its_runs_opened(
     assert f"{tilt_again} (done)" in text  # every point reused
     for batch_sweep in (curb, fall):
         watch_until_done(page, batch_sweep, timeout_s=120)
+    # The list tells sweeps of one scenario apart by their options.
+    options = {i: page.inner_text(f'tr[data-sweep-id="{i}"] td.options-cell') for i in (curb, fall)}
+    assert options == {curb: "duration_s 3", fall: "resolution coarse"}, options
 
     # Overlay the two tilt sweeps from the list: tick both, press the button.
     for overlaid in (sweep_id, tilt_again):

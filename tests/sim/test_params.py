@@ -65,3 +65,23 @@ def test_input_errors_survive_pickling_across_a_process_pool():
             err.allowed,
             str(err),
         )
+
+
+def test_the_resolution_help_states_the_rates_and_steps_in_use():
+    """The help the API, the CLI and the form show (sim.limits, which imports no scenario) says
+    each resolution's ramp rates and search steps: it must follow the scenarios' own tables."""
+    from sim.limits import RESOLUTION_HELP
+    from sim.scenarios import curb, lateral, pothole, tilt
+
+    coarse, normal = RESOLUTION_HELP.split("; normal ")
+    normal, fine = normal.split("; fine ")
+    said = {"coarse": coarse, "normal": normal}
+    for resolution, text in said.items():
+        assert f"{tilt.RAMP_DEG_PER_S[resolution]:g} deg/s" in text, text
+        assert f"{lateral.RAMP_N_PER_S[resolution]:g} N/s" in text, text
+        assert f"{curb.RESOLUTION_M_PER_S[resolution]:g} m/s" in text, text
+        assert f"{pothole.RESOLUTION_MM[resolution]:g} mm" in text, text
+    assert "halves every step and rate" in fine
+    for table in (tilt.RAMP_DEG_PER_S, lateral.RAMP_N_PER_S, curb.RESOLUTION_M_PER_S):
+        assert table["fine"] == table["normal"] / 2
+    assert pothole.RESOLUTION_MM["fine"] == pothole.RESOLUTION_MM["normal"] / 2
