@@ -1,6 +1,6 @@
 // Diagnosis page: upload a dataset to POST /api/diagnoses, poll GET /api/diagnoses/{id}, and
 // draw the report's figures (Plotly figure JSON built on the server) with the local plotly.js.
-import { renderNav } from "./common.js";
+import { api, el, renderNav } from "./common.js";
 
 renderNav("/diagnosis.html");
 
@@ -81,9 +81,7 @@ function render(out) {
 
 async function poll(id) {
   for (;;) {
-    const res = await fetch(`/api/diagnoses/${id}`);
-    const out = await res.json();
-    if (!res.ok) throw new Error(out.detail || res.statusText);
+    const out = await api(`/diagnoses/${id}`);
     if (out.status === "done" && out.report) return out;
     if (out.status === "done" && out.success === false) throw new Error(out.message);
     if (out.status === "failed" || out.status === "cancelled") {
@@ -94,14 +92,11 @@ async function poll(id) {
   }
 }
 
-async function submit(event) {
-  event.preventDefault();
-  const form = new FormData(event.target);
+// Queue a diagnosis of the two files (with the tab's API token, as every write) and follow it.
+async function diagnose(form) {
   statusEl.textContent = "uploading...";
   try {
-    const res = await fetch("/api/diagnoses", { method: "POST", body: form });
-    const out = await res.json();
-    if (!res.ok) throw new Error(typeof out.detail === "string" ? out.detail : JSON.stringify(out.detail));
+    const out = await api("/diagnoses", { method: "POST", form });
     history.replaceState(null, "", `?id=${out.id}`);
     render(await poll(out.id));
     statusEl.textContent = `diagnosis ${out.id}: done`;
@@ -110,7 +105,53 @@ async function submit(event) {
   }
 }
 
-document.getElementById("upload").addEventListener("submit", submit);
+async function diagnoseExample(example) {
+  const fetchFile = async (url, name) => {
+    const res = await fetch(url);
+    if (!res.ok) throw new Error(`${url}: ${res.status}`);
+    return new File([await res.blob()], name);
+  };
+  try {
+    const form = new FormData();
+    form.append("metadata", await fetchFile(example.metadata_url, `${example.name}.json`));
+    form.append("channels", await fetchFile(example.channels_url, `${example.name}.csv`));
+    await diagnose(form);
+  } catch (err) {
+    statusEl.textContent = `error: ${err.message}`;
+  }
+}
+
+async function listExamples() {
+  const list = document.getElementById("example-list");
+  try {
+    const examples = await api("/datasets/examples");
+    list.replaceChildren(
+      ...examples.map((ex) =>
+        el(
+          "li",
+          { "data-example": ex.name },
+          el("strong", {}, ex.title),
+          ` (${ex.kind}) · `,
+          el("a", { href: ex.metadata_url, download: `${ex.name}.json` }, "metadata JSON"),
+          " · ",
+          el("a", { href: ex.channels_url, download: `${ex.name}.csv` }, "CSV channels"),
+          " ",
+          ex.diagnosable
+            ? el("button", { type: "button", onclick: () => diagnoseExample(ex) }, "Diagnose this")
+            : el("span", { class: "muted" }, "(a summary to compare with, not a record a diagnosis takes)"),
+        ),
+      ),
+    );
+  } catch (err) {
+    list.replaceChildren(el("li", {}, `Could not list the examples: ${err.message}`));
+  }
+}
+
+document.getElementById("upload").addEventListener("submit", (event) => {
+  event.preventDefault();
+  diagnose(new FormData(event.target));
+});
+listExamples();
 const existing = new URLSearchParams(location.search).get("id");
 if (existing) {
   poll(existing).then((out) => { render(out); statusEl.textContent = `diagnosis ${existing}: done`; })

@@ -7,15 +7,17 @@ sim.loop.dataset (errors name the field, file, row and column) before anything i
 from __future__ import annotations
 
 import json
-from typing import Annotated, Any
+from importlib import resources
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, File, Path, UploadFile, status
+from fastapi import APIRouter, File, Path, Response, UploadFile, status
 from pydantic import BaseModel
 
 from app.api.deps import SessionsDep, SettingsDep, TokenDep
 from app.api.routes import ERROR_RESPONSES, code_version
 from app.store import diagnoses
 from app.store.db import transaction
+from app.store.errors import NotFound
 from sim.limits import InputError
 from sim.loop.dataset import MAX_CSV_BYTES, MAX_META_BYTES, Dataset, parse_dataset
 
@@ -43,6 +45,75 @@ class DiagnosisOut(BaseModel):
     figures: list[dict[str, Any]] | None = None
     success: bool | None = None
     message: str | None = None
+
+
+class ExampleOut(BaseModel):
+    """A dataset shipped with scissorlift (sim/data/measured): the thesis's own measurements."""
+
+    name: str
+    kind: str
+    title: str
+    source: str
+    diagnosable: bool
+    metadata_url: str
+    channels_url: str
+
+
+EXAMPLES_DIR = ("data", "measured")  # inside the sim package
+DIAGNOSABLE = ("accelerometer", "cg_table")
+ExampleName = Annotated[str, Path(pattern=r"^[a-z0-9_]{1,64}$", description="example name")]
+
+
+def _example_files() -> dict[str, Any]:
+    folder = resources.files("sim").joinpath(*EXAMPLES_DIR)
+    return {f.name.removesuffix(".json"): f for f in folder.iterdir() if f.name.endswith(".json")}
+
+
+def _example_meta(name: str) -> tuple[dict[str, Any], str]:
+    files = _example_files()
+    if name not in files:
+        raise NotFound("example dataset", name)  # GET /api/datasets/examples lists them
+    meta = json.loads(files[name].read_text())
+    return meta, str(meta.get("channels", {}).get("file", f"{name}.csv"))
+
+
+@router.get("/datasets/examples", response_model=list[ExampleOut])
+def list_examples() -> list[ExampleOut]:
+    """The datasets shipped with scissorlift, in format scissorlift.measured v1: download them to
+    see the format, or diagnose the ones a diagnosis takes (accelerometer records, CG tables)."""
+    out = []
+    for name in sorted(_example_files()):
+        meta, _csv = _example_meta(name)
+        out.append(
+            ExampleOut(
+                name=name,
+                kind=meta["kind"],
+                title=meta.get("title", name),
+                source=meta.get("source", ""),
+                diagnosable=meta["kind"] in DIAGNOSABLE,
+                metadata_url=f"/api/datasets/examples/{name}/metadata",
+                channels_url=f"/api/datasets/examples/{name}/channels",
+            )
+        )
+    return out
+
+
+@router.get(
+    "/datasets/examples/{name}/{part}",
+    response_class=Response,
+    responses={200: {"content": {"application/json": {}, "text/csv": {}}}},
+)
+def read_example(name: ExampleName, part: Literal["metadata", "channels"]) -> Response:
+    """One file of a shipped dataset: its metadata JSON or its CSV channels."""
+    _meta, csv_name = _example_meta(name)
+    folder = resources.files("sim").joinpath(*EXAMPLES_DIR)
+    if part == "metadata":
+        filename, media = f"{name}.json", "application/json"
+    else:
+        filename, media = csv_name, "text/csv"
+    body = folder.joinpath(filename).read_bytes()  # as shipped (the CSVs end lines in CRLF)
+    disposition = {"Content-Disposition": f'attachment; filename="{filename}"'}
+    return Response(body, media_type=media, headers=disposition)
 
 
 async def _read(upload: UploadFile, limit: int, name: str) -> str:

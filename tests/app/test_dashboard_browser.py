@@ -481,3 +481,44 @@ def load_times(p: Any, url: str, tmp_path: Path) -> dict[str, float]:
         "first_visit_ms": round(drawn[0]),
         "returning_visit_ms": round(statistics.median(drawn[2:])),
     }
+
+
+def test_the_diagnosis_page_diagnoses_a_shipped_example_with_the_tabs_token(
+    served: str, browser: Any, tmp_path: Path
+):
+    """The Diagnosis page lists the datasets shipped with scissorlift and diagnoses Table 6's
+    measured CG in one click (a real diagnosis on the served workers, ~1 min of CPU). The upload
+    carries the tab's API token as the other pages' writes do (until session 21 it sent none,
+    so on a server with a token the page could not diagnose at all)."""
+    _p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 900}))
+    sent: list[str | None] = []
+    page.on(
+        "request",
+        lambda r: (
+            r.method == "POST"
+            and r.url.endswith("/api/diagnoses")
+            and sent.append(r.headers.get("authorization"))
+        ),
+    )
+    page.goto(f"{served}/diagnosis.html")
+    page.evaluate("sessionStorage.setItem('scissorlift-token', 'tab-token')")
+    page.locator('li[data-example="thesis_modal"]').wait_for()
+    assert page.locator('li[data-example="thesis_modal"] button').count() == 0  # a summary only
+    page.click('li[data-example="table6_cg"] button')
+    page.wait_for_selector("#summary:not([hidden])", timeout=300_000)
+    assert sent == ["Bearer tab-token"]
+    diagnosis_id = int(page.url.rsplit("?id=", 1)[1])
+    with httpx2.Client(base_url=served, timeout=30) as api:
+        stored = api.get(f"/api/diagnoses/{diagnosis_id}").json()
+    assert stored["dataset"]["kind"] == "cg_table" and stored["dataset"]["rows"] == 4
+    report = stored["report"]
+    assert page.inner_text("#verdict") == report["verdict"] == "effect_found"
+    before, after = report["baseline"]["error"], report["after"]["error"]
+    assert after["rms_error_z_mm"] < before["rms_error_z_mm"]  # the refit explains some of it
+    cells = page.locator("#errors tbody tr").first.locator("td").all_inner_texts()
+    assert cells[0] == next(k for k, v in before.items() if isinstance(v, float))
+    assert page.locator("#figures .figure .main-svg").count() >= 1  # drawn by plotly.js
+    screenshot(page, tmp_path, "dashboard-diagnosis.png")
+    assert console.errors == []

@@ -89,3 +89,28 @@ def test_the_diagnosis_page_is_served_with_the_local_plotly(store: Store, tmp_pa
         assert '<script src="/vendor/plotly.min.js"' in page.text and "cdn" not in page.text.lower()
         script = c.get("/diagnosis.js").text
         assert "/api/diagnoses" in script and "Plotly.newPlot" in script
+
+
+def test_the_shipped_examples_are_listed_served_and_round_trip(client: TestClient):
+    """GET /api/datasets/examples and its files: what the Diagnosis page offers, byte for byte
+    the package's files, which the dataset check accepts as they come."""
+    listed = {e["name"]: e for e in client.get("/api/datasets/examples").json()}
+    assert set(listed) == {p.stem for p in MEASURED.glob("*.json")} >= {"table6_cg"}
+    assert listed["table6_cg"]["diagnosable"] and not listed["thesis_modal"]["diagnosable"]
+    for name, example in listed.items():
+        meta = client.get(example["metadata_url"])
+        channels = client.get(example["channels_url"])
+        assert meta.headers["content-type"].startswith("application/json")
+        assert channels.headers["content-type"].startswith("text/csv")
+        assert meta.content == (MEASURED / f"{name}.json").read_bytes()
+        assert channels.content == (MEASURED / f"{name}.csv").read_bytes()
+        upload = {
+            "metadata": (f"{name}.json", meta.content, "application/json"),
+            "channels": (f"{name}.csv", channels.content, "text/csv"),
+        }
+        checked = client.post("/api/datasets/check", files=upload)
+        assert checked.status_code == 200 and checked.json()["kind"] == example["kind"]
+    missing = client.get("/api/datasets/examples/nope/metadata")
+    assert missing.status_code == 404 and "nope" in missing.json()["detail"]
+    bad_part = client.get("/api/datasets/examples/table6_cg/readme")
+    assert bad_part.status_code == 422 and bad_part.json()["detail"][0]["field"] == "part"
