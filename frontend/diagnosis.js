@@ -1,6 +1,6 @@
 // Diagnosis page: upload a dataset to POST /api/diagnoses, poll GET /api/diagnoses/{id}, and
 // draw the report's figures (Plotly figure JSON built on the server) with the local plotly.js.
-import { api, el, renderNav } from "./common.js";
+import { api, el, fmtTime, renderNav } from "./common.js";
 
 renderNav("/diagnosis.html");
 
@@ -98,8 +98,10 @@ async function diagnose(form) {
   try {
     const out = await api("/diagnoses", { method: "POST", form });
     history.replaceState(null, "", `?id=${out.id}`);
+    listHistory();
     render(await poll(out.id));
     statusEl.textContent = `diagnosis ${out.id}: done`;
+    listHistory();
   } catch (err) {
     statusEl.textContent = `error: ${err.message}`;
   }
@@ -147,11 +149,35 @@ async function listExamples() {
   }
 }
 
+// The stored diagnoses, newest first, each a link to its report (this page with ?id=N).
+async function listHistory() {
+  const list = document.getElementById("history-list");
+  try {
+    const earlier = await api("/diagnoses?limit=20");
+    list.replaceChildren(
+      ...(earlier.length
+        ? earlier.map((d) =>
+            el(
+              "li",
+              { "data-diagnosis-id": d.id },
+              el("a", { href: `/diagnosis.html?id=${d.id}` }, `Diagnosis ${d.id}`),
+              `: ${d.title || d.kind} · ${d.status}${d.verdict ? `, ${d.verdict}` : ""}${d.reused ? " (reused)" : ""} · `,
+              el("time", { datetime: d.created_at }, fmtTime(d.created_at)),
+            ),
+          )
+        : [el("li", {}, "None yet.")]),
+    );
+  } catch (err) {
+    list.replaceChildren(el("li", {}, `Could not list the diagnoses: ${err.message}`));
+  }
+}
+
 document.getElementById("upload").addEventListener("submit", (event) => {
   event.preventDefault();
   diagnose(new FormData(event.target));
 });
 listExamples();
+listHistory();
 const existing = new URLSearchParams(location.search).get("id");
 if (existing) {
   poll(existing).then((out) => { render(out); statusEl.textContent = `diagnosis ${existing}: done`; })

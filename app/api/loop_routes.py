@@ -10,11 +10,12 @@ import json
 from importlib import resources
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, File, Path, Response, UploadFile, status
-from pydantic import BaseModel
+from fastapi import APIRouter, File, Path, Query, Response, UploadFile, status
+from pydantic import BaseModel, Field
 
 from app.api.deps import SessionsDep, SettingsDep, TokenDep
 from app.api.routes import ERROR_RESPONSES, code_version
+from app.api.schemas import UtcDateTime
 from app.store import diagnoses
 from app.store.db import transaction
 from app.store.errors import NotFound
@@ -171,6 +172,38 @@ async def submit_diagnosis(
             max_attempts=settings.max_attempts,
         )
         return _out(sweep.id, job, None, ds)
+
+
+class DiagnosisListItem(BaseModel):
+    """One diagnosis in the list: what was diagnosed, its status and, once done, its verdict."""
+
+    id: int
+    status: str
+    kind: str = Field(description="the dataset's kind (accelerometer, cg_table)")
+    title: str
+    verdict: str | None
+    reused: bool
+    created_at: UtcDateTime
+
+
+@router.get("/diagnoses", response_model=list[DiagnosisListItem])
+def list_diagnoses(
+    sessions: SessionsDep, limit: Annotated[int, Query(ge=1, le=500)] = 50
+) -> list[DiagnosisListItem]:
+    """The stored diagnoses, newest first (GET /api/diagnoses/{id} has each report)."""
+    with transaction(sessions) as session:
+        return [
+            DiagnosisListItem(
+                id=sweep.id,
+                status=job.status,
+                kind=sweep.scenario,
+                title=str(sweep.options.get("title", "")),
+                verdict=result.payload.get("verdict") if result is not None else None,
+                reused=job.reused,
+                created_at=sweep.created_at,
+            )
+            for sweep, job, result in diagnoses.list_diagnoses(session, limit)
+        ]
 
 
 @router.get("/diagnoses/{diagnosis_id}", response_model=DiagnosisOut)

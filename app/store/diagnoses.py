@@ -14,9 +14,10 @@ from sqlalchemy.orm import Session
 from app.store.clock import db_now
 from app.store.errors import NotFound
 from app.store.models import Job, Result, Sweep
+from app.store.sweeps import DIAGNOSIS_KIND
 from app.store.versions import input_hash
 
-KIND = "diagnose"
+KIND = DIAGNOSIS_KIND
 
 
 def create_diagnosis(
@@ -63,3 +64,16 @@ def get_diagnosis(session: Session, sweep_id: int) -> tuple[Sweep, Job, Result |
         raise NotFound("job of diagnosis", sweep_id)
     result = session.get(Result, job.result_id) if job.result_id is not None else None
     return sweep, job, result
+
+
+def list_diagnoses(session: Session, limit: int) -> list[tuple[Sweep, Job, Result | None]]:
+    """The newest diagnoses first, each with its job and (once done) its result."""
+    rows = session.execute(
+        select(Sweep, Job, Result)
+        .join(Job, Job.sweep_id == Sweep.id)
+        .outerjoin(Result, Result.id == Job.result_id)
+        .where(Sweep.kind == KIND)
+        .order_by(Sweep.id.desc())
+        .limit(limit)
+    ).all()
+    return [(sweep, job, result) for sweep, job, result in rows]

@@ -96,9 +96,14 @@ def create_batch(
     return batch, sweeps
 
 
+# A diagnosis is stored as a sweep of one "diagnose" job (app.store.diagnoses), but it is not a
+# sweep to the API: /api/diagnoses lists and reads it, and the sweep routes do not see it.
+DIAGNOSIS_KIND = "diagnose"
+
+
 def get_sweep(session: Session, sweep_id: int) -> Sweep:
     sweep = session.get(Sweep, sweep_id)
-    if sweep is None:
+    if sweep is None or sweep.kind == DIAGNOSIS_KIND:
         raise NotFound("sweep", sweep_id)
     return sweep
 
@@ -112,7 +117,13 @@ def get_batch(session: Session, batch_id: int) -> tuple[Batch, list[Sweep]]:
 
 
 def list_sweeps(session: Session, *, limit: int = 100, offset: int = 0) -> list[Sweep]:
-    stmt = select(Sweep).order_by(Sweep.id.desc()).limit(limit).offset(offset)
+    stmt = (
+        select(Sweep)
+        .where(Sweep.kind != DIAGNOSIS_KIND)
+        .order_by(Sweep.id.desc())
+        .limit(limit)
+        .offset(offset)
+    )
     return list(session.scalars(stmt))
 
 

@@ -520,5 +520,11 @@ def test_the_diagnosis_page_diagnoses_a_shipped_example_with_the_tabs_token(
     cells = page.locator("#errors tbody tr").first.locator("td").all_inner_texts()
     assert cells[0] == next(k for k, v in before.items() if isinstance(v, float))
     assert page.locator("#figures .figure .main-svg").count() >= 1  # drawn by plotly.js
+    # Listed among the earlier diagnoses; its link (this page with ?id=N) shows the report again.
+    earlier = page.locator(f'#history-list li[data-diagnosis-id="{diagnosis_id}"]')
+    earlier.filter(has_text="effect_found").wait_for()
     screenshot(page, tmp_path, "dashboard-diagnosis.png")
+    earlier.locator("a").click()
+    page.wait_for_selector("#summary:not([hidden])")
+    assert page.inner_text("#verdict") == "effect_found"
     assert console.errors == []

@@ -68,6 +68,16 @@ def test_a_diagnosis_is_a_stored_job_whose_result_is_the_report(client: TestClie
     assert done["report"]["selected"] == [] and done["figures"] == [{"data": [], "layout": {}}]
     again = client.post("/api/diagnoses", files=files("table6_cg")).json()
     assert again["status"] == "done" and again["reused"] is True  # same data, same code
+    listed = client.get("/api/diagnoses").json()
+    assert [(d["id"], d["status"], d["verdict"], d["reused"]) for d in listed] == [
+        (again["id"], "done", "no_missing_effect", True),
+        (out["id"], "done", "no_missing_effect", False),
+    ]  # newest first
+    assert listed[0]["kind"] == "cg_table" and listed[0]["title"].startswith("Table 6")
+    # stored as a sweep of one job, but not a sweep to the API (its page could not draw it)
+    assert all(s["kind"] != "diagnose" for s in client.get("/api/sweeps").json())
+    assert client.get(f"/api/sweeps/{out['id']}").status_code == 404
+    assert client.get("/api/diagnoses", params={"limit": 0}).status_code == 422
 
 
 def test_modal_summaries_are_checked_but_not_diagnosed(client: TestClient):
