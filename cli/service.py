@@ -266,6 +266,63 @@ def sweep_status(
     )
 
 
+@sweep_app.command("list")
+def sweep_list(
+    server: ServerOption = DEFAULT_SERVER,
+    limit: Annotated[int, typer.Option(help="how many, newest first", min=1, max=1000)] = 20,
+) -> None:
+    """List the newest sweeps with their scenario, ratios, options and progress."""
+    with _client(server, None) as client:
+        sweeps = _checked(client.get("/api/sweeps", params={"limit": limit}))
+    table = Table("id", "kind", "scenario", "ratios", "options", "status", "done", title="sweeps")
+    for sweep in sweeps:
+        p = sweep["progress"]
+        ratios = sweep["stiffness_ratios"]
+        shown = ", ".join(f"{r:g}" for r in ratios[:6]) + (" ..." if len(ratios) > 6 else "")
+        options = ", ".join(f"{k} {v}" for k, v in sorted(sweep["options"].items()))
+        table.add_row(
+            str(sweep["id"]),
+            sweep["kind"],
+            sweep["scenario"],
+            shown,
+            options or "defaults",
+            sweep["status"],
+            f"{p['done']}/{p['total']}",
+        )
+    console.print(table)
+
+
+@sweep_app.command("cancel")
+def sweep_cancel(
+    sweep_id: Annotated[int, typer.Argument(help="sweep id")],
+    server: ServerOption = DEFAULT_SERVER,
+    token: TokenOption = None,
+) -> None:
+    """Cancel a sweep's queued points; running points finish and are kept."""
+    with _client(server, token) as client:
+        sweep = _checked(client.post(f"/api/sweeps/{sweep_id}/cancel"))
+    p = sweep["progress"]
+    console.print(
+        f"sweep {sweep_id}: {sweep['status']}; {p['cancelled']} cancelled, "
+        f"{p['running']} still running, {p['done']} done"
+    )
+
+
+@sweep_app.command("delete")
+def sweep_delete(
+    sweep_id: Annotated[int, typer.Argument(help="sweep id")],
+    server: ServerOption = DEFAULT_SERVER,
+    token: TokenOption = None,
+    yes: Annotated[bool, typer.Option("--yes", help="do not ask")] = False,
+) -> None:
+    """Delete a sweep, its points and the results no other sweep uses."""
+    if not yes:
+        typer.confirm(f"delete sweep {sweep_id} and its results?", abort=True)
+    with _client(server, token) as client:
+        _checked(client.delete(f"/api/sweeps/{sweep_id}"))
+    console.print(f"sweep {sweep_id} deleted")
+
+
 @sweep_app.command("results")
 def sweep_results(
     sweep_id: Annotated[int, typer.Argument(help="sweep id")],

@@ -7,7 +7,9 @@ import socket
 import threading
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 import typer
@@ -39,8 +41,9 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@pytest.fixture
-def server(store: Store, tmp_path: Path) -> Iterator[str]:
+@contextmanager
+def live_server(store: Store, tmp_path: Path, with_worker: bool) -> Iterator[str]:
+    """The API on uvicorn in a thread, with an in-process fake worker or none (jobs stay queued)."""
     port = free_port()
     app = create_app(Settings(database_url=store.url, frontend_dir=tmp_path / "none"))
     uv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
@@ -48,15 +51,29 @@ def server(store: Store, tmp_path: Path) -> Iterator[str]:
     serving.start()
     worker = Worker(store.sessions, WorkerConfig(poll_interval_s=0.05), runner=run_fake_job)
     working = threading.Thread(target=worker.run, daemon=True)
-    working.start()
+    if with_worker:
+        working.start()
     deadline = time.monotonic() + 10
     while not uv.started and time.monotonic() < deadline:
         time.sleep(0.05)
     yield f"http://127.0.0.1:{port}"
     worker.stop.set()
     uv.should_exit = True
-    working.join(5)
+    if with_worker:
+        working.join(5)
     serving.join(5)
+
+
+@pytest.fixture
+def server(store: Store, tmp_path: Path) -> Iterator[str]:
+    with live_server(store, tmp_path, with_worker=True) as url:
+        yield url
+
+
+@pytest.fixture
+def idle_server(store: Store, tmp_path: Path) -> Iterator[str]:
+    with live_server(store, tmp_path, with_worker=False) as url:
+        yield url
 
 
 def test_submit_wait_status_and_results(server: str, tmp_path: Path):
@@ -120,3 +137,30 @@ def test_an_unreachable_service_is_an_error_not_a_traceback(tmp_path: Path):
         assert f"cannot reach the service at {url}" in result.output
         assert "Traceback" not in result.output and result.exception is not None
         assert isinstance(result.exception, SystemExit)
+
+
+def test_list_cancel_and_delete(idle_server: str, tmp_path: Path):
+    """No worker runs, so the points stay queued for `cancel` to act on."""
+
+    def sweep(*args: str, **kwargs: Any) -> Any:
+        return runner.invoke(cli(), ["sweep", *args, "--server", idle_server], **kwargs)
+
+    body = tmp_path / "sweep.json"
+    body.write_text(json.dumps({"scenario": "curb", "stiffness_ratios": [0.5, 1, 2],
+                                "options": {"resolution": "coarse"}}))  # fmt: skip
+    assert sweep("submit", str(body)).exit_code == 0
+    listed = sweep("list")
+    assert listed.exit_code == 0, listed.output
+    row = next(ln for ln in listed.output.splitlines() if "curb" in ln)
+    assert "0.5, 1, 2" in row and "resolution coarse" in row and "0/3" in row
+    cancelled = sweep("cancel", "1")
+    assert cancelled.exit_code == 0 and "3 cancelled, 0 still running" in cancelled.output
+    again = sweep("cancel", "1")
+    assert again.exit_code == 0  # cancelling a cancelled sweep is not an error
+    kept = sweep("delete", "1", input="n\n")
+    assert kept.exit_code == 1 and "Aborted" in kept.output  # asked, and refused
+    assert "cancelled" in sweep("status", "1").output
+    deleted = sweep("delete", "1", "--yes")
+    assert deleted.exit_code == 0 and "sweep 1 deleted" in deleted.output
+    gone = sweep("status", "1")
+    assert gone.exit_code == 2 and "404" in gone.output
