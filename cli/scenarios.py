@@ -199,9 +199,8 @@ def register(app: typer.Typer) -> None:
             print(json.dumps({"rows": rows, "wall_s": round(wall, 2), "jobs": jobs}))
             return
         processes = f"{jobs} process" + ("es" if jobs > 1 else "")
-        table = Table(
-            title=f"Chapter 4 reproduced ({len(rows)} thresholds, {wall:.0f} s, {processes})"
-        )
+        counted = f"{len(rows)} threshold" + ("s" if len(rows) != 1 else "")
+        table = Table(title=f"Chapter 4 reproduced ({counted}, {wall:.0f} s, {processes})")
         for col in ("scenario", "SR", "ours", "thesis", "vs thesis", "ISO rigid", "sims", "wall s"):
             table.add_column(col, justify="right")
         for r in rows:
