@@ -15,7 +15,14 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from sim.limits import DROP_HEIGHT_M, RESOLUTION_HELP, SCENARIOS, STIFFNESS_RATIO, InputError
+from sim.limits import (
+    DROP_HEIGHT_M,
+    PUSH_HELP,
+    RESOLUTION_HELP,
+    SCENARIOS,
+    STIFFNESS_RATIO,
+    InputError,
+)
 
 console = Console()
 err_console = Console(stderr=True)
@@ -78,6 +85,9 @@ def register(app: typer.Typer) -> None:
                 "this force, N (1000..20000)"
             ),
         ] = None,
+        push: Annotated[
+            str | None, typer.Option(help="lateral: ramp (default) or step. " + PUSH_HELP)
+        ] = None,
         as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
     ) -> None:
         """One scenario's tip-over threshold at one stiffness ratio, beside the ISO 16368 value."""
@@ -94,6 +104,10 @@ def register(app: typer.Typer) -> None:
                 options["force_csv"] = force_csv.read_text()
             if absorber_force is not None:
                 options["absorber_force_n"] = absorber_force
+            if push is not None:
+                if scenario != "lateral":
+                    raise InputError("push", push, "only with scenario lateral")
+                options["push"] = push
             result = _job(scenario, ratio, options)
         except (InputError, OSError) as err:
             _fail(err)
@@ -180,11 +194,16 @@ def register(app: typer.Typer) -> None:
         tasks: list[tuple[str, float, dict[str, Any]]] = []
         base = {"resolution": resolution, "time_step_s": time_step}
         for name in names:
-            drops = DROP_HEIGHT_M if name == "fall-arrest" else (None,)
-            for drop in drops:
+            # the fall arrest at both drops; the lateral force as a slow ramp and, as the thesis's
+            # numbers read, applied at once and held (sim.scenarios.lateral)
+            variants: list[dict[str, Any]] = [{}]
+            if name == "fall-arrest":
+                variants = [{"drop_height_m": drop} for drop in DROP_HEIGHT_M]
+            elif name == "lateral":
+                variants = [{}, {"push": "step"}]
+            for variant in variants:
                 for ratio in values:
-                    opts = dict(base, drop_height_m=drop) if drop else dict(base)
-                    tasks.append((name, ratio, opts))
+                    tasks.append((name, ratio, {**base, **variant}))
         start = time.perf_counter()
         rows = _run_all(tasks, jobs, show=sys.stderr.isatty() and not as_json)
         wall = time.perf_counter() - start
@@ -192,6 +211,7 @@ def register(app: typer.Typer) -> None:
             key=lambda r: (
                 names.index(r["scenario"]),
                 r.get("drop_height_m") or 0,
+                r.get("push") == "step",
                 r["stiffness_ratio"],
             )
         )
@@ -205,6 +225,7 @@ def register(app: typer.Typer) -> None:
             table.add_column(col, justify="right")
         for r in rows:
             label = r["scenario"] + (f" {r['drop_height_m']} m" if r.get("drop_height_m") else "")
+            label += " step" if r.get("push") == "step" else ""
             table.add_row(
                 label,
                 f"{r['stiffness_ratio']:g}",
@@ -241,6 +262,7 @@ def _run_all(
                         "scenario": scenario,
                         "stiffness_ratio": ratio,
                         "drop_height_m": opts.get("drop_height_m"),
+                        "push": opts.get("push", "ramp") if scenario == "lateral" else None,
                         "threshold": result["threshold"],
                         "unit": result["unit"],
                         "thesis": thesis_value(scenario, ratio),

@@ -83,8 +83,8 @@ function bodyFromForm() {
       if (state.forceCsv) options.force_csv = state.forceCsv;
     } else if (name === "loads") {
       if (input.value) options.loads = input.value === "true";
-    } else if (name === "resolution") {
-      if (input.value) options.resolution = input.value;
+    } else if (name === "resolution" || name === "push") {
+      if (input.value) options[name] = input.value;
     } else {
       const value = parseNumber(input.value);
       if (value !== undefined) options[name] = value;
@@ -264,6 +264,8 @@ function fillLimits(limits) {
   $("test").replaceChildren(...limits.response_tests.map((t) => option(t)));
   $("opt-resolution").append(...limits.resolutions.map((r) => option(r)));
   $("resolution-help").textContent = limits.resolution_help;
+  $("opt-push").append(...limits.choices.push.map((p) => option(p, p === "step" ? "at once, held (step)" : "slow ramp")));
+  $("push-help").textContent = limits.push_help;
   $("ratios-help").textContent = `${limits.ranges.stiffness_ratios.text}, ${limits.counts.stiffness_ratios.text} of them`;
   for (const node of document.querySelectorAll("[data-help]")) {
     const range = limits.ranges[node.dataset.help];

@@ -73,6 +73,7 @@ const OPTION_TYPES = {
   loads: "bool",
   time_step_s: "range",
   resolution: "choice",
+  push: "choice",
   speed_m_per_s: "range",
   drop_height_m: "range",
   absorber_force_n: "range",
@@ -140,7 +141,7 @@ export function validateSweep(body, limits, prefix = "") {
       const readable = typeof value === "number" || typeof value === "string";
       add(field, `${field}: Input should be a valid boolean${readable ? ", unable to interpret input" : ""}`);
     }
-    else if (type === "choice" && !limits.resolutions.includes(value)) add(field, `${field}: Input should be ${choices(limits.resolutions)}`);
+    else if (type === "choice" && !limits.choices[name].includes(value)) add(field, `${field}: Input should be ${choices(limits.choices[name])}`);
     else if (type === "text" && typeof value !== "string") add(field, `${field}: Input should be a valid string`);
     else if (type === "text" && value.length > limits.max_force_csv_chars) add(field, `${field}: String should have at most ${limits.max_force_csv_chars} characters`);
   }
@@ -166,6 +167,10 @@ export function validateSweep(body, limits, prefix = "") {
     }
     if (given("speed_m_per_s") && kind === "threshold" && body.scenario !== "pothole") {
       whole("options.speed_m_per_s applies only to scenario pothole (the curb threshold is a speed) and to kind=response");
+      return errors;
+    }
+    if (given("push") && body.scenario !== "lateral") {
+      whole("options.push applies only to scenario lateral");
       return errors;
     }
     if (given("duration_s") && kind !== "response") {

@@ -68,6 +68,13 @@ SWEEPS_PER_BATCH = Range(1, 50)
 MODE_COUNT = Range(1, 12)  # `scissorlift modes`: two rigid bodies have twelve
 SCENARIOS = ("tilt", "lateral", "curb", "pothole", "fall-arrest")
 RESPONSE_TESTS = ("curb", "pothole")
+# how the lateral-force scenario loads the lift (sim.scenarios.lateral, docs/model.md)
+PUSHES = ("ramp", "step")
+PUSH_HELP = (
+    "ramp: one slow ramp, read at wheel lift-off (the static threshold); step: the least force "
+    "that, applied at once and held, rolls the lift over (how the thesis's 416 / 518 / 574 N "
+    "read: its lateral force was 'increased until rollover occurred', as its curb speed was)"
+)
 # what a resolution costs, said alike by the API, the CLI (docs/model.md, "Static lift-off")
 RESOLUTION_HELP = (
     "coarse is a quicker look (curb to 0.05 m/s, pothole to 1 mm; ramps of 0.4 deg/s and 10 N/s, "

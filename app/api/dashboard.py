@@ -12,7 +12,7 @@ from typing import Annotated, Any
 import plotly
 from fastapi import APIRouter, Query, Response
 from fastapi.responses import FileResponse
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from app.api import figures, run_figures
 from app.api.deps import SessionsDep
@@ -30,7 +30,7 @@ PLOTLY_JS = FilePath(plotly.__file__).parent / "package_data" / "plotly.min.js"
 RESOLUTIONS = ["coarse", "normal", "fine"]
 # Where each option is read: the threshold scenarios and response tests whose simulations use it.
 # The form offers an option only there. SweepIn refuses drop_height_m, force_csv,
-# absorber_force_n, speed_m_per_s and duration_s elsewhere; sim.scenarios refuses an option a
+# absorber_force_n, speed_m_per_s, push and duration_s elsewhere; sim.scenarios refuses an option a
 # scenario does not use.
 ALL_SCENARIOS = list(limits.SCENARIOS)
 ALL_TESTS = list(limits.RESPONSE_TESTS)
@@ -44,6 +44,7 @@ OPTION_SCOPES: dict[str, dict[str, list[str]]] = {
     "force_csv": {"threshold": ["fall-arrest"], "response": []},
     "absorber_force_n": {"threshold": ["fall-arrest"], "response": []},
     "duration_s": {"threshold": [], "response": ALL_TESTS},
+    "push": {"threshold": ["lateral"], "response": []},
 }
 
 
@@ -63,6 +64,8 @@ class LimitsOut(BaseModel):
     response_tests: list[str]
     resolutions: list[str]
     resolution_help: str
+    choices: dict[str, list[str]] = Field(description="the allowed values of each choice option")
+    push_help: str
     options: dict[str, dict[str, list[str]]]
     fields: dict[str, list[str]]
     max_overlaid_sweeps: int
@@ -95,6 +98,8 @@ def read_limits() -> LimitsOut:
         response_tests=list(limits.RESPONSE_TESTS),
         resolutions=RESOLUTIONS,
         resolution_help=limits.RESOLUTION_HELP,
+        choices={"resolution": RESOLUTIONS, "push": list(limits.PUSHES)},
+        push_help=limits.PUSH_HELP,
         options=OPTION_SCOPES,
         fields=BODY_FIELDS,
         max_overlaid_sweeps=MAX_OVERLAID_SWEEPS,

@@ -69,6 +69,9 @@ class SweepOptions(BaseModel):
         description="threshold search resolution: " + limits.RESOLUTION_HELP,
     )
     speed_m_per_s: float | None = _bounded(limits.SPEED_M_PER_S, "drive speed")
+    push: Literal["ramp", "step"] | None = Field(
+        default=None, description="lateral force: how it is applied. " + limits.PUSH_HELP
+    )
     drop_height_m: float | None = _bounded(DROP_HEIGHT_M, "fall-arrest drop height")
     absorber_force_n: float | None = _bounded(
         limits.ABSORBER_FORCE_N,
@@ -129,6 +132,8 @@ class SweepIn(BaseModel):
                 "options.speed_m_per_s applies only to scenario pothole (the curb threshold "
                 "is a speed) and to kind=response"
             )
+        if self.options.push is not None and self.scenario != "lateral":
+            raise ValueError("options.push applies only to scenario lateral")
         if self.options.duration_s is not None and self.kind != "response":
             raise ValueError("options.duration_s applies only to kind=response")
         return self

@@ -248,3 +248,18 @@ def test_force_history_upload_is_checked_and_size_limited(client: TestClient):
     assert big.status_code == 422 and "at most 256000 bytes" in big.json()["detail"][0]["msg"]
     huge = client.post("/api/force-histories", files={"file": ("f.csv", b"0,0\n" * 300_000)})
     assert huge.status_code == 413  # beyond the request body limit: cut off before parsing
+
+
+def test_the_lateral_push_option_is_taken_for_lateral_only(client: TestClient, store: Store):
+    body = {"scenario": "lateral", "stiffness_ratios": [1], "options": {"push": "step"}}
+    created = client.post("/api/sweeps", json=body)
+    assert created.status_code == 201 and created.json()["options"] == {"push": "step"}
+    with transaction(store.sessions, write=True) as s:
+        job = queue.claim(s, "test-worker")
+    assert job is not None and job.spec["options"] == {"push": "step"}  # reaches the scenario
+    on_tilt = client.post("/api/sweeps", json={**body, "scenario": "tilt"})
+    assert on_tilt.status_code == 422
+    assert "options.push applies only to scenario lateral" in on_tilt.json()["detail"][0]["msg"]
+    shove = client.post("/api/sweeps", json={**body, "options": {"push": "shove"}})
+    assert shove.status_code == 422
+    assert shove.json()["detail"][0]["msg"] == "options.push: Input should be 'ramp' or 'step'"

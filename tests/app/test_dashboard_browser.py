@@ -163,6 +163,8 @@ BAD_SWEEPS = [
     {"kind": "response", "test": "kerb", "stiffness_ratios": [1], "options": {"duration_s": 99}},
     {"scenario": "fall-arrest", "stiffness_ratios": [1], "options": {"absorber_force_n": 50000}},
     {"scenario": "tilt", "stiffness_ratios": [1], "options": {"absorber_force_n": 4000}},
+    {"scenario": "tilt", "stiffness_ratios": [1], "options": {"push": "step"}},
+    {"scenario": "lateral", "stiffness_ratios": [1], "options": {"push": "shove"}},
     {
         "scenario": "fall-arrest",
         "stiffness_ratios": [1],
@@ -187,6 +189,7 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
     page.goto(f"{served}/")
     page.wait_for_selector("body[data-ready]")
     assert page.inner_text("#resolution-help") == limits.RESOLUTION_HELP
+    assert page.inner_text("#push-help") == limits.PUSH_HELP
     with httpx2.Client(base_url=served, timeout=30) as api:
         before = len(api.get("/api/sweeps").json())
         for path, bodies, check in [
@@ -208,6 +211,7 @@ def test_the_form_checks_inputs_as_the_api_does_and_works_from_the_keyboard(
         shown = [
             ("threshold", "#scenario", "tilt", common),
             ("threshold", "#scenario", "pothole", [*common, "speed_m_per_s"]),
+            ("threshold", "#scenario", "lateral", [*common, "push"]),
             (
                 "threshold",
                 "#scenario",

@@ -109,3 +109,11 @@ def test_reproduce_puts_the_thesis_and_our_deviation_from_it_beside_each_thresho
     deviation = 100 * (rows[1.0]["threshold"] / 7.21 - 1)
     line = next(ln for ln in table.stdout.splitlines() if "7.21 deg" in ln)
     assert f"{deviation:+.1f} %" in line, table.stdout
+
+
+def test_threshold_refuses_push_outside_the_lateral_scenario():
+    out = run("threshold", "tilt", "--push", "step", "--json")
+    assert out.returncode == 2 and "push='step'" in out.stdout + out.stderr
+    assert "only with scenario lateral" in out.stdout + out.stderr
+    bad = run("threshold", "lateral", "--push", "shove", "--resolution", "coarse", "--json")
+    assert bad.returncode == 2 and "one of ramp, step" in bad.stdout + bad.stderr

@@ -243,6 +243,43 @@ def test_threshold_against_the_thesis(scenario: str, ratio: float, value: float)
     assert ours == pytest.approx(value, rel=TOLERANCE[scenario])
 
 
+# --------------------------------------------------------------------------- lateral, held step
+def _step_cases() -> list:
+    miss = "ours 389 N, -6.5% (limit 5%): see docs/model.md, lateral force"
+    return [
+        pytest.param(r, THESIS["lateral"][r], marks=[pytest.mark.xfail(strict=True, reason=miss)])
+        if r == 0.2
+        else pytest.param(r, THESIS["lateral"][r])
+        for r in sorted(THESIS["lateral"])
+    ]
+
+
+@pytest.mark.parametrize(("ratio", "value"), _step_cases())
+def test_a_force_applied_at_once_and_held_rolls_the_lift_over_at_the_thesiss_force(
+    ratio: float, value: float
+) -> None:
+    """push=step: the least force that, applied at once and held, rolls the lift over, which is
+    how the thesis's wording reads ('increasing this force until rollover occurred', as for the
+    searched curb and pothole; docs/model.md, lateral force). Its 416 / 518 / 574 N are within
+    5% of this reading at SR 1 and 10; the slow ramp's lift-off is 20-35% above them."""
+    assert threshold("lateral", ratio, push="step")["threshold"] == pytest.approx(value, rel=0.05)
+
+
+def test_a_held_step_tips_below_the_static_lift_off_and_above_half_of_it() -> None:
+    """The step swings the lift past the lean it would settle at, so less force tips it than a
+    slow ramp lifts its wheels at; a step at most doubles a (damped, linear) response, so more
+    than half of it. And it still rises with the stiffness ratio."""
+    steps = [threshold("lateral", r, push="step") for r in (0.2, 1.0, 10.0)]
+    for step in steps:
+        ramp = threshold("lateral", step["stiffness_ratio"])["threshold"]
+        assert 0.5 * ramp < step["threshold"] < 0.9 * ramp, (step["threshold"], ramp)
+        d = step["details"]
+        assert d["push"] == "step" and d["tipped_force_n"] - d["stable_force_n"] <= 1.01
+        assert step["criterion"].startswith("the CG passes over the low-side")
+    forces = [s["threshold"] for s in steps]
+    assert forces == sorted(forces), forces
+
+
 @pytest.mark.xfail(strict=True, reason="ours 1.57 vs 1.69 m/s: softening lowers it (thesis: not)")
 def test_curb_below_unit_stiffness_does_not_change_the_threshold() -> None:
     assert threshold("curb", 0.2)["threshold"] == pytest.approx(
