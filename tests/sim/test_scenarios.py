@@ -219,9 +219,10 @@ def _thesis_cases() -> list:
             0.2,
         ): "ours 6.28 deg, -4.1%: L = 1.54 m (the driven curb test's pitch calibration) "
         "softens the roll at SR 0.2 (6.38 deg at L = 1.50 m)",
-        ("lateral", 0.2): "ours ~560 N: the thesis's lateral and tilt numbers are inconsistent",
-        ("lateral", 1.0): "ours ~662 N: see docs/model.md, lateral force",
-        ("lateral", 10.0): "ours ~690 N: see docs/model.md, lateral force",
+        ("lateral", 0.2): "ours ~560 N, the slow ramp's static lift-off: the thesis's numbers "
+        "read as a force applied at once (push=step, tested below)",
+        ("lateral", 1.0): "ours ~662 N (ramp); push=step gives 525 N",
+        ("lateral", 10.0): "ours ~690 N (ramp); push=step gives 587 N",
         ("curb", 1.0): "ours 1.687 m/s, +5.4% (limit 5%): the actuator-lever calibration of "
         "session 5 raised it from 1.675",
         ("pothole", 10.0): "ours ~26.0 mm, -8.6%: the curve flattens above SR 2 below the thesis",
