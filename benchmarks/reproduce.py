@@ -49,8 +49,12 @@ def main() -> None:
     rows = report["rows"]
     sims: dict[str, list[int]] = defaultdict(list)
     simulated = wall_sum = 0.0
+
+    def name(r: dict) -> str:  # the lateral force is read twice: ramp, and held step
+        return r["scenario"] + (" step" if r.get("push") == "step" else "")
+
     for r in rows:
-        sims[r["scenario"]].append(r["simulations"])
+        sims[name(r)].append(r["simulations"])
         simulated += r["details"].get("simulated_s", 0.0)
         wall_sum += r["wall_s"]
     print("simulations per threshold:")
@@ -61,7 +65,7 @@ def main() -> None:
           f"real-time factor {simulated / wall_sum:.1f} (last run, settling included)")  # fmt: skip
     print(f"{'scenario':16s} {'SR':>5s} {'ours':>10s} {'thesis':>8s} {'ISO rigid':>10s}")
     for r in rows:
-        label = r["scenario"] + (f" {r['drop_height_m']}" if r.get("drop_height_m") else "")
+        label = name(r) + (f" {r['drop_height_m']}" if r.get("drop_height_m") else "")
         thesis = "-" if r["thesis"] is None else f"{r['thesis']:g}"
         ours = "-" if r["threshold"] is None else f"{r['threshold']:.4g}"
         print(f"{label:16s} {r['stiffness_ratio']:5g} {ours:>10s} {thesis:>8s} "
