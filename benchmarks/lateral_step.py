@@ -24,11 +24,9 @@ import math
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from sim.assembly import settled_lift
-from sim.model import ExternalLoad
 from sim.scenarios import run_threshold
-from sim.scenarios.common import Options, TippingAxis, lift_mass_kg
-from sim.scenarios.lateral import STEP_DURATION_S, force_point
+from sim.scenarios.common import Options, TippingAxis
+from sim.scenarios.lateral import STEP_DURATION_S, StepPushRig
 from sim.search import Evaluation, find_threshold
 
 THESIS_N = {0.2: 416.0, 1.0: 518.0, 10.0: 574.0}
@@ -42,24 +40,20 @@ def scenario(ratio: float, push: str, time_step_s: float = 1e-3) -> dict[str, An
 def on_road_friction(ratio: float, held: bool = False) -> tuple[float, float, int]:
     """(threshold N, sideways slide of the first tipping run m, simulations): the held step with
     a tipping line through the low-side (-Y) wheels as they are at each check."""
-    params = Options.from_spec({"stiffness_ratio": ratio}).params(loads=True, high_friction=held)
-    x, y, above = force_point(params)
-    model = settled_lift(params, 5.8, 1e-3)
-    state = {"force": 0.0}
-    point = model.platform_point_local(x, y, above)
-    model.external_loads.append(ExternalLoad(point, lambda t: (0.0, -state["force"], 0.0)))
-    snap, weight = model.snapshot(), lift_mass_kg(model) * params.gravity
+    rig = StepPushRig(Options.from_spec({"stiffness_ratio": ratio}), held_tyres=held)
+    model, weight = rig.model, rig.weight_n
 
     def axis() -> TippingAxis:
-        front, rear = model.wheel_points()[1], model.wheel_points()[3]  # the -Y wheels
+        wheels = model.wheel_points()
+        front, rear = wheels[1], wheels[3]  # the -Y wheels
         dx, dy = front[0] - rear[0], front[1] - rear[1]
         n = math.hypot(dx, dy)
         mid = ((front[0] + rear[0]) / 2, (front[1] + rear[1]) / 2, 0.0)
         return TippingAxis(mid, (dx / n, dy / n, 0.0), (-dy / n, dx / n, 0.0))
 
     def simulate(force_n: float) -> Evaluation:
-        model.restore(snap)
-        state["force"] = force_n
+        model.restore(rig.snap)
+        rig.state["force"] = force_n
         y0 = model.wheel_points()[1][1]
         start = least = axis().height_margin_m(model.centre_of_gravity())
         t_least = model.t

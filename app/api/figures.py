@@ -63,11 +63,11 @@ SCENARIOS = {
         "Rear wheel lift in fall arrest", "fall_arrest_rear_wheel_lift", "", "22"
     ),
 }
-# Response sweeps (curb and pothole validation runs): the metrics drawn, with the thesis's keys.
+# Response sweeps (curb and pothole validation runs): the metrics drawn.
 VALIDATION_KEYS = {"curb": "curb_impact", "pothole": "pothole"}  # thesis_results.json's names
-RESPONSE_METRICS = [
-    ("pitch_frequency_hz", "Pitch frequency", "Hz", "pitch_frequency_Hz"),
-    ("log_decrement", "Log decrement", "–", "log_decrement"),
+RESPONSE_METRICS = [  # drawn with the thesis's values that VALIDATION_METRIC_KEYS finds
+    ("pitch_frequency_hz", "Pitch frequency", "Hz"),
+    ("log_decrement", "Log decrement", "–"),
 ]
 
 
@@ -300,7 +300,7 @@ def response_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
     tests = {s.scenario for s in sweeps}
     validation = thesis_results()["dynamic_validation"]
     fig = make_subplots(rows=len(RESPONSE_METRICS), cols=1, shared_xaxes=True, vertical_spacing=0.1)
-    for row_index, (metric, label, unit, _key) in enumerate(RESPONSE_METRICS, start=1):
+    for row_index, (metric, label, unit) in enumerate(RESPONSE_METRICS, start=1):
         for index, sweep in enumerate(sweeps):
             colour = SWEEP_COLOURS[index % len(SWEEP_COLOURS)]
             rows = [

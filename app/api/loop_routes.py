@@ -70,8 +70,8 @@ def _example_files() -> dict[str, Any]:
     return {f.name.removesuffix(".json"): f for f in folder.iterdir() if f.name.endswith(".json")}
 
 
-def _example_meta(name: str) -> tuple[dict[str, Any], str]:
-    files = _example_files()
+def _example_meta(name: str, files: dict[str, Any] | None = None) -> tuple[dict[str, Any], str]:
+    files = _example_files() if files is None else files
     if name not in files:
         raise NotFound("example dataset", name)  # GET /api/datasets/examples lists them
     meta = json.loads(files[name].read_text())
@@ -82,9 +82,9 @@ def _example_meta(name: str) -> tuple[dict[str, Any], str]:
 def list_examples() -> list[ExampleOut]:
     """The datasets shipped with scissorlift, in format scissorlift.measured v1: download them to
     see the format, or diagnose the ones a diagnosis takes (accelerometer records, CG tables)."""
-    out = []
-    for name in sorted(_example_files()):
-        meta, _csv = _example_meta(name)
+    out, files = [], _example_files()
+    for name in sorted(files):
+        meta, _csv = _example_meta(name, files)
         out.append(
             ExampleOut(
                 name=name,

@@ -32,7 +32,7 @@ from app.api.schemas import (
 from app.settings import Settings
 from app.store import migrate, queue, sweeps
 from app.store.db import transaction
-from app.store.models import Sweep
+from app.store.models import Result, Sweep
 from app.store.versions import physics_code_version
 from sim.limits import InputError
 
@@ -90,26 +90,34 @@ def _sweep_out(session: Session, items: list[Sweep]) -> list[SweepOut]:
     return out
 
 
+def _stored_fields(result: Result, has_series: bool) -> dict[str, Any]:
+    """What a stored result row says, as both ResultOut and StoredResultOut name it."""
+    payload = result.payload
+    return {
+        "result_id": result.id,
+        "threshold": result.threshold,
+        "unit": result.unit,
+        "simulations": result.simulations,
+        "wall_s": result.wall_s,
+        "iso16368_rigid": result.iso16368_rigid,
+        "success": result.success,
+        "message": result.message,
+        "has_timeseries": has_series,
+        "metrics": payload.get("metrics"),
+        "criterion": payload.get("criterion"),
+        "details": payload.get("details"),
+        "provenance": payload.get("provenance"),
+    }
+
+
 def result_rows(session: Session, sweep_id: int) -> list[ResultOut]:
     """The computed points of a sweep in stiffness-ratio order (also drawn by app.api.figures)."""
     return [
         ResultOut(
             stiffness_ratio=job.stiffness_ratio,
-            threshold=result.threshold,
-            unit=result.unit,
-            simulations=result.simulations,
-            wall_s=result.wall_s,
-            iso16368_rigid=result.iso16368_rigid,
-            success=result.success,
-            message=result.message,
-            result_id=result.id,
             job_id=job.id,
             reused=job.reused,
-            has_timeseries=has_series,
-            metrics=result.payload.get("metrics"),
-            criterion=result.payload.get("criterion"),
-            details=result.payload.get("details"),
-            provenance=result.payload.get("provenance"),
+            **_stored_fields(result, has_series),
         )
         for job, result, has_series in sweeps.sweep_points(session, sweep_id)
         if result is not None
@@ -244,25 +252,13 @@ def read_result(result_id: RowId, sessions: SessionsDep) -> StoredResultOut:
     if result.kind == "response" and scenario:
         validation = figures.validation_targets(scenario)
     return StoredResultOut(
-        result_id=result.id,
         kind=result.kind,
         scenario=scenario,
         stiffness_ratio=result.stiffness_ratio,
-        threshold=result.threshold,
-        unit=result.unit,
         thesis_threshold=thesis,
-        iso16368_rigid=result.iso16368_rigid,
-        simulations=result.simulations,
-        wall_s=result.wall_s,
-        success=result.success,
-        message=result.message,
-        has_timeseries=has_series,
-        metrics=payload.get("metrics"),
         thesis_validation={k: ValidationTargetOut(**v) for k, v in validation.items()},
-        criterion=payload.get("criterion"),
-        details=payload.get("details"),
-        provenance=payload.get("provenance"),
         sweep_ids=sorted({job.sweep_id for job in jobs}),
+        **_stored_fields(result, has_series),
     )
 
 

@@ -79,12 +79,14 @@ def run(options: Options) -> ThresholdResult:
 
 class StepPushRig:
     """The settled lift with its tyres held (as for the ramp), restored for every force tried;
-    each run holds the force from t = 0 and watches the CG against the low-side wheels' line."""
+    each run holds the force from t = 0 and watches the CG against the low-side wheels' line.
+    `held_tyres=False` leaves the road's own friction (benchmarks/lateral_step.py's probe, which
+    then follows the sliding wheels with its own line)."""
 
-    def __init__(self, options: Options):
-        self.params = options.params(loads=True, high_friction=True)
+    def __init__(self, options: Options, held_tyres: bool = True):
+        self.params = options.params(loads=True, high_friction=held_tyres)
         g = self.params.geometry
-        x, y, above = force_point(self.params)
+        self.force_point = x, y, above = force_point(self.params)
         self.model = settled_lift(self.params, options.platform_height_m, options.time_step_s)
         self.state = {"force": 0.0}
         self.model.external_loads.append(
@@ -108,7 +110,7 @@ class StepPushRig:
 def run_step(options: Options) -> ThresholdResult:
     timer = Timer()
     rig = StepPushRig(options)
-    x, y, above = force_point(rig.params)
+    x, y, above = rig.force_point
     rigid_n = iso16368.lateral_overturning_n(rig.params, above, options.platform_height_m)
     prov = scenario_provenance(rig.params, options, scenario="lateral", push="step")
     search = Search(
