@@ -54,6 +54,7 @@ export function el(tag, attrs = {}, ...children) {
 
 export const NAV = [
   { href: "/", label: "Sweeps" },
+  { href: "/chapter4.html", label: "Chapter 4" },
   { href: "/diagnosis.html", label: "Diagnosis" },
   { href: "/docs", label: "API docs" },
 ];

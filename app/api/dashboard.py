@@ -84,7 +84,7 @@ def _range(r: limits.Range) -> RangeOut:
     return RangeOut(low=r.low, high=r.high, unit=r.unit, text=r.describe())
 
 
-def _figure_response(fig: Any) -> Response:
+def figure_response(fig: Any) -> Response:
     return Response(fig.to_json(), media_type="application/json")
 
 
@@ -124,7 +124,7 @@ def _sweep_data(sweep_ids: list[int], sessions: SessionsDep) -> list[figures.Swe
 @router.get("/sweeps/{sweep_id}/figure", response_model=FigureOut)
 def sweep_figure(sweep_id: RowId, sessions: SessionsDep) -> Response:
     """The sweep's threshold against stiffness ratio (thesis Figs. 14-22) as Plotly JSON."""
-    return _figure_response(figures.sweeps_figure(_sweep_data([sweep_id], sessions)))
+    return figure_response(figures.sweeps_figure(_sweep_data([sweep_id], sessions)))
 
 
 @router.get("/figures/sweeps", response_model=FigureOut)
@@ -140,7 +140,7 @@ def overlaid_sweeps_figure(
         if not 1 <= sweep_id <= 2**31 - 1:
             raise InputError(f"ids[{position}]", sweep_id, "1..2147483647")
     unique = list(dict.fromkeys(ids))
-    return _figure_response(figures.sweeps_figure(_sweep_data(unique, sessions)))
+    return figure_response(figures.sweeps_figure(_sweep_data(unique, sessions)))
 
 
 @router.get("/results/{result_id}/figure", response_model=FigureOut)
@@ -159,7 +159,7 @@ def result_figure(result_id: RowId, sessions: SessionsDep) -> Response:
             series.columns,
             series.data,
         )
-    return _figure_response(fig)
+    return figure_response(fig)
 
 
 def warm_up() -> None:

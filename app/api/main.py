@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 from fastapi_offline import FastAPIOffline
 
-from app.api import dashboard, errors
+from app.api import chapter4, dashboard, errors
 from app.api.loop_routes import router as loop_router
 from app.api.routes import router
 from app.api.security import BodySizeLimit
@@ -56,6 +56,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     errors.install(app)
     app.include_router(router)
     app.include_router(dashboard.router)
+    app.include_router(chapter4.router)
     app.include_router(dashboard.assets)
     app.include_router(loop_router)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)

@@ -532,3 +532,73 @@ def test_the_diagnosis_page_diagnoses_a_shipped_example_with_the_tabs_token(
     page.wait_for_selector("#summary:not([hidden])")
     assert page.inner_text("#verdict") == "effect_found"
     assert console.errors == []
+
+
+@pytest.mark.timeout(240)
+def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_thesis(
+    served: str, browser: Any, tmp_path: Path
+):
+    """The Chapter 4 page: its button queues the seven readings' batch (seen queued with the
+    workers held, then cancelled: 42 real thresholds are a benchmark's work, not a test's), and
+    a real tilt sweep at the thesis's conditions is drawn in the tilt panel and tabled beside the
+    thesis's value, as the API stores it."""
+    _p, chromium = browser
+    console = Console()
+    page = console.watch(chromium.new_page(viewport={"width": 1280, "height": 900}))
+    with workers_held(served):
+        page.goto(f"{served}/chapter4.html")
+        page.wait_for_selector("#plot[data-state=drawn]")
+        page.select_option("#resolution", "coarse")
+        page.click("#queue")
+        status = page.locator("#queue-status", has_text="Queued batch")
+        status.wait_for(timeout=10_000)
+        batch_id = int(status.inner_text().split()[2].rstrip(":"))
+        with httpx2.Client(base_url=served, timeout=30) as api:
+            batch = api.get(f"/api/batches/{batch_id}").json()
+            assert [(s["scenario"], s["options"]) for s in batch["sweeps"]] == [
+                ("tilt", {"resolution": "coarse"}),
+                ("lateral", {"resolution": "coarse"}),
+                ("lateral", {"push": "step", "resolution": "coarse"}),
+                ("curb", {"resolution": "coarse"}),
+                ("pothole", {"resolution": "coarse"}),
+                ("fall-arrest", {"resolution": "coarse"}),
+                ("fall-arrest", {"drop_height_m": 3.35, "resolution": "coarse"}),
+            ]
+            assert all(s["stiffness_ratios"] == [0.2, 0.5, 1, 2, 5, 10] for s in batch["sweeps"])
+            for sweep in batch["sweeps"]:
+                assert api.post(f"/api/sweeps/{sweep['id']}/cancel").status_code == 200
+            tilt = api.post(
+                "/api/sweeps",
+                json={"scenario": "tilt", "stiffness_ratios": [0.2, 0.437],
+                      "options": {"resolution": "coarse"}},
+            ).json()  # fmt: skip
+    # the page refreshes itself while a reading's sweep runs (the new sweep is pending until it
+    # has a result, then drawn)
+    page.reload()
+    page.wait_for_function(
+        """id => (document.getElementById('plot').data || [])
+             .some(t => t.meta && t.meta.role === 'sweep' && t.meta.sweep_id === id
+                        && t.x.length === 2)""",
+        arg=tilt["id"],
+        timeout=180_000,
+    )
+    with httpx2.Client(base_url=served, timeout=30) as api:
+        rows = api.get(f"/api/sweeps/{tilt['id']}/results").json()
+        chapter = {r["key"]: r for r in api.get("/api/chapter4").json()["readings"]}
+    (line,) = [t for t in plotted(page) if t["meta"]["reading"] == "tilt"]
+    assert line["y"] == [r["threshold"] for r in rows]
+    assert chapter["tilt"]["sweep_id"] == tilt["id"]
+    page.locator("#summary", has_text="readings finished").wait_for()
+    cells = page.locator('tr[data-reading="tilt"] td').all_inner_texts()
+    ours, thesis = rows[0]["threshold"], 6.55
+    assert cells[0].startswith(f"{ours:.4g} (6.55, ")  # SR 0.2, with the thesis's value
+    shown = float(cells[0].split(", ")[1].rstrip(" %)").replace("−", "-").replace("±", ""))
+    assert shown == pytest.approx(100 * (ours - thesis) / thesis, abs=0.051)
+    assert cells[1] == "–"  # SR 0.5: not in this sweep
+    assert cells[-1].startswith(f"{tilt['id']} (done, coarse)")
+    (thesis_marks,) = [t for t in plotted(page, "thesis") if t["meta"]["scenario"] == "tilt"]
+    assert dict(zip(thesis_marks["x"], thesis_marks["y"], strict=True)) == {
+        0.2: 6.55, 1: 7.21, 10: 7.39
+    }  # fmt: skip
+    screenshot(page, tmp_path, "dashboard-chapter4.png")
+    assert console.errors == []
