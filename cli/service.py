@@ -336,31 +336,35 @@ def sweep_results(
                 _checked(client.get(f"/api/sweeps/{sweep_id}/results", params={"format": "csv"}))
             )
             return
+        sweep = _checked(client.get(f"/api/sweeps/{sweep_id}"))
         rows = _checked(client.get(f"/api/sweeps/{sweep_id}/results"))
-    table = Table(
-        "stiffness_ratio",
-        "threshold",
-        "unit",
-        "iso16368_rigid",
-        "simulations",
-        "success",
-        title=f"sweep {sweep_id}",
-    )
-    for row in rows:
-        table.add_row(
-            *(
-                _cell(row[k])
-                for k in (
-                    "stiffness_ratio",
-                    "threshold",
-                    "unit",
-                    "iso16368_rigid",
-                    "simulations",
-                    "success",
-                )
-            )
-        )
+    if sweep["kind"] == "response":  # a response run's outcome is its metrics, not a threshold
+        columns = ["stiffness_ratio", *RESPONSE_COLUMNS, "success"]
+        values = [
+            [row["stiffness_ratio"], *((row["metrics"] or {}).get(m) for m in RESPONSE_COLUMNS),
+             row["success"]]
+            for row in rows
+        ]  # fmt: skip
+    else:
+        columns = [
+            "stiffness_ratio", "threshold", "unit", "iso16368_rigid", "simulations", "success"
+        ]  # fmt: skip
+        values = [[row[k] for k in columns] for row in rows]
+    table = Table(title=f"sweep {sweep_id} ({sweep['kind']} {sweep['scenario']})")
+    for column in columns:  # a narrow terminal folds a name (which carries the unit), not cuts it
+        table.add_column(column, overflow="fold")
+    for cells in values:
+        table.add_row(*(_cell(v) for v in cells))
     console.print(table)
+
+
+# what a response run's row shows (each carries its unit in its name); the rest is in --csv
+RESPONSE_COLUMNS = [
+    "pitch_frequency_hz",
+    "log_decrement",
+    "lateral_frequency_hz",
+    "vertical_frequency_hz",
+]
 
 
 def _cell(value: Any) -> str:

@@ -54,7 +54,7 @@ def run_fake_job(kind: str, spec: dict[str, Any]) -> dict[str, Any]:
         "provenance": {"code_version": "fake", "time_step_s": 0.001, "pid": os.getpid()},
     }
     if kind == "response":
-        result["metrics"] = {"peak_roll_deg": ratio}
+        result["metrics"] = {"peak_roll_deg": ratio, "pitch_frequency_hz": 1.0 + ratio}
         result["timeseries"] = {
             "columns": ["time_s", "roll_deg"],
             "data": [[0.0, 0.0], [0.1, ratio]],

@@ -92,7 +92,10 @@ def test_batch_and_response_time_series(client: TestClient, store: Store):
     response_sweep = batch.json()["sweeps"][1]
     assert response_sweep["kind"] == "response" and response_sweep["scenario"] == "curb"
     (result,) = client.get(f"/api/sweeps/{response_sweep['id']}/results").json()
-    assert result["has_timeseries"] and result["metrics"] == {"peak_roll_deg": 1.5}
+    assert result["has_timeseries"] and result["metrics"] == {
+        "peak_roll_deg": 1.5,
+        "pitch_frequency_hz": 2.5,
+    }
     series = client.get(f"/api/results/{result['result_id']}/timeseries").json()
     assert series["columns"] == ["time_s", "roll_deg"] and series["data"][1] == [0.1, 1.5]
     assert client.get(f"/api/batches/{batch.json()['id']}").json()["sweeps"][0]["status"] == "done"

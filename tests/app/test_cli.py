@@ -91,6 +91,19 @@ def test_submit_wait_status_and_results(server: str, tmp_path: Path):
     assert len(exported.output.splitlines()) == 4
 
 
+def test_a_response_sweeps_results_are_its_metrics(server: str, tmp_path: Path):
+    """Until session 22 a response sweep's table showed its threshold columns: all None."""
+    body = tmp_path / "response.json"
+    body.write_text(json.dumps({"kind": "response", "test": "curb", "stiffness_ratios": [0.5]}))
+    assert runner.invoke(cli(), ["sweep", "submit", str(body), "--server", server, "--wait"])
+    wide = {"COLUMNS": "200"}
+    table = runner.invoke(cli(), ["sweep", "results", "1", "--server", server], env=wide)
+    assert table.exit_code == 0, table.output
+    head, row = table.output.splitlines()[2], table.output.splitlines()[4]
+    assert "pitch_frequency_hz" in head and "threshold" not in head
+    assert row.split("│")[1:3] == [" 0.5             ", " 1.5                "], row
+
+
 def test_submit_batch_and_bad_input(server: str, tmp_path: Path):
     batch = tmp_path / "batch.json"
     sweep = {"scenario": "lateral", "stiffness_ratios": [1.0]}
