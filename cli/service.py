@@ -251,6 +251,56 @@ def _wait(client: httpx2.Client, sweep_ids: list[int], poll_s: float = 1.0) -> N
         raise typer.Exit(1)
 
 
+@sweep_app.command("chapter4")
+def sweep_chapter4(
+    server: ServerOption = DEFAULT_SERVER,
+    token: TokenOption = None,
+    resolution: Annotated[
+        str | None, typer.Option(help="search resolution: coarse, normal (default) or fine")
+    ] = None,
+    wait: Annotated[bool, typer.Option("--wait", help="show progress until done")] = False,
+) -> None:
+    """Queue the thesis's Chapter 4: the seven readings (tilt, lateral ramp and held step, curb,
+    pothole, fall arrest at 1.83 and 3.35 m) at SR 0.2-10, as the dashboard's Chapter 4 page does;
+    with --wait, print each reading beside the thesis's values when done."""
+    params = {"resolution": resolution} if resolution else {}
+    with _client(server, token) as client:
+        preset = _checked(client.get("/api/chapter4", params=params))["batch"]
+        created = _checked(client.post("/api/batches", json=preset))
+        ids = [s["id"] for s in created["sweeps"]]
+        console.print(f"batch {created['id']}: sweeps {', '.join(str(i) for i in ids)} queued")
+        if not wait:
+            return
+        try:
+            _wait(client, ids)
+        finally:
+            _chapter4_table(_checked(client.get("/api/chapter4")))
+
+
+def _chapter4_table(chapter: dict[str, Any]) -> None:
+    ratios = chapter["stiffness_ratios"]
+    table = Table("reading", "unit", *(f"SR {r:g}" for r in ratios), "sweep", title="Chapter 4")
+    for reading in chapter["readings"]:
+        at = {p["stiffness_ratio"]: p for p in reading["points"]}
+
+        def shown(ratio: float, at: dict[float, Any] = at) -> str:
+            point = at.get(ratio)
+            if point is None:
+                return "–"
+            if point["thesis"] is None:
+                return f"{point['threshold']:.4g}"
+            ours, theirs, off = point["threshold"], point["thesis"], point["vs_thesis_pct"]
+            return f"{ours:.4g} ({theirs:g}, {off:+.1f} %)"
+
+        table.add_row(
+            reading["label"],
+            reading["unit"] or "–",
+            *(shown(r) for r in ratios),
+            str(reading["sweep_id"] or "–"),
+        )
+    console.print(table)
+
+
 @sweep_app.command("status")
 def sweep_status(
     sweep_id: Annotated[int, typer.Argument(help="sweep id")],

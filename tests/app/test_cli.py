@@ -104,6 +104,20 @@ def test_a_response_sweeps_results_are_its_metrics(server: str, tmp_path: Path):
     assert row.split("│")[1:3] == [" 0.5             ", " 1.5                "], row
 
 
+def test_chapter4_queues_the_seven_readings_and_tables_them_beside_the_thesis(server: str):
+    wide = {"COLUMNS": "250"}
+    args = ["sweep", "chapter4", "--server", server, "--resolution", "coarse", "--wait"]
+    done = runner.invoke(cli(), args, env=wide)
+    assert done.exit_code == 0, done.output
+    assert "batch 1: sweeps 1, 2, 3, 4, 5, 6, 7 queued" in done.output
+    rows = {line.split("│")[1].strip(): line for line in done.output.splitlines() if "│" in line}
+    assert set(rows) >= {"tilt table", "lateral force, held step", "fall arrest, 3.35 m drop"}
+    # fake thresholds are 10 + SR: 11 at SR 1 against the thesis's 7.21 deg
+    assert "11 (7.21, +52.6 %)" in rows["tilt table"]
+    refused = runner.invoke(cli(), ["sweep", "chapter4", "--server", server, "--resolution", "x"])
+    assert refused.exit_code == 2 and "resolution" in refused.output
+
+
 def test_submit_batch_and_bad_input(server: str, tmp_path: Path):
     batch = tmp_path / "batch.json"
     sweep = {"scenario": "lateral", "stiffness_ratios": [1.0]}
