@@ -216,6 +216,15 @@ def read_diagnosis(diagnosis_id: RowId, sessions: SessionsDep) -> DiagnosisOut:
         return _out(diagnosis_id, job, result.payload if result else None, ds)
 
 
+@router.delete("/diagnoses/{diagnosis_id}", status_code=status.HTTP_204_NO_CONTENT)
+def delete_diagnosis(diagnosis_id: RowId, sessions: SessionsDep, _: TokenDep) -> Response:
+    """Delete a diagnosis with its job and its report (kept while another diagnosis of the
+    same dataset reuses it)."""
+    with transaction(sessions, write=True) as session:
+        diagnoses.delete_diagnosis(session, diagnosis_id)
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
+
+
 def _out(sweep_id: int, job: Any, payload: dict[str, Any] | None, ds: Dataset) -> DiagnosisOut:
     out = DiagnosisOut(
         id=sweep_id,

@@ -11,6 +11,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
+from app.store import sweeps
 from app.store.clock import db_now
 from app.store.errors import NotFound
 from app.store.models import Job, Result, Sweep
@@ -77,3 +78,9 @@ def list_diagnoses(session: Session, limit: int) -> list[tuple[Sweep, Job, Resul
         .limit(limit)
     ).all()
     return [(sweep, job, result) for sweep, job, result in rows]
+
+
+def delete_diagnosis(session: Session, sweep_id: int) -> None:
+    """Delete a diagnosis, its job and its report unless another diagnosis reuses it."""
+    get_diagnosis(session, sweep_id)
+    sweeps.delete_with_orphans(session, sweep_id)

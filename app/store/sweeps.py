@@ -186,6 +186,11 @@ def cancel_sweep(session: Session, sweep_id: int) -> Sweep:
 def delete_sweep(session: Session, sweep_id: int) -> None:
     """Delete a sweep, its jobs and every result no other sweep still uses."""
     get_sweep(session, sweep_id)
+    delete_with_orphans(session, sweep_id)
+
+
+def delete_with_orphans(session: Session, sweep_id: int) -> None:
+    """Delete the sweep row (a sweep's or a diagnosis's), its jobs and its orphaned results."""
     result_ids = set(
         session.scalars(
             select(Job.result_id).where(Job.sweep_id == sweep_id, Job.result_id.is_not(None))

@@ -8,11 +8,13 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
+from sqlalchemy import func, select
 
 from app.api.main import create_app
 from app.settings import Settings
 from app.store import queue
 from app.store.db import transaction
+from app.store.models import Result
 from tests.app.conftest import Store
 
 MEASURED = Path(str(resources.files("sim").joinpath("data", "measured")))
@@ -78,6 +80,17 @@ def test_a_diagnosis_is_a_stored_job_whose_result_is_the_report(client: TestClie
     assert all(s["kind"] != "diagnose" for s in client.get("/api/sweeps").json())
     assert client.get(f"/api/sweeps/{out['id']}").status_code == 404
     assert client.get("/api/diagnoses", params={"limit": 0}).status_code == 422
+    # deleting the first keeps the report the second reuses; deleting the second removes it
+    assert client.delete(f"/api/sweeps/{out['id']}").status_code == 404  # not a sweep
+    assert client.delete(f"/api/diagnoses/{out['id']}").status_code == 204
+    assert client.get(f"/api/diagnoses/{out['id']}").status_code == 404
+    kept = client.get(f"/api/diagnoses/{again['id']}").json()
+    assert kept["verdict"] == "no_missing_effect" and kept["report"] == report
+    assert client.delete(f"/api/diagnoses/{again['id']}").status_code == 204
+    assert client.get("/api/diagnoses").json() == []
+    with transaction(store.sessions) as s:
+        assert s.scalar(select(func.count()).select_from(Result)) == 0
+    assert client.delete(f"/api/diagnoses/{again['id']}").status_code == 404
 
 
 def test_modal_summaries_are_checked_but_not_diagnosed(client: TestClient):
