@@ -4,7 +4,7 @@ import { FINAL, api, domReady, drawFigure, el, fmt, renderNav, setStatus } from 
 
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
-const state = { chapter: null, timer: null };
+const state = { chapter: null, timer: null, columns: null, resized: null };
 
 function pct(value) {
   if (!Number.isFinite(value)) return "";
@@ -36,10 +36,17 @@ function table(chapter) {
   return el("table", {}, el("caption", { class: "visually-hidden" }, "Each reading's threshold at the thesis's ratios, beside the thesis's value"), el("thead", {}, head), el("tbody", {}, rows));
 }
 
+// panels per row: one on a phone, two on a tablet, three on a laptop
+function columnsFor(width) {
+  return width < 640 ? 1 : width < 960 ? 2 : 3;
+}
+
 async function refresh() {
   clearTimeout(state.timer);
   try {
-    const [chapter, figure] = await Promise.all([api("/chapter4"), api("/figures/chapter4")]);
+    const columns = columnsFor($("plot").clientWidth);
+    state.columns = columns;
+    const [chapter, figure] = await Promise.all([api("/chapter4"), api(`/figures/chapter4?columns=${columns}`)]);
     state.chapter = chapter;
     $("table").replaceChildren(table(chapter));
     await drawFigure($("plot"), figure);
@@ -82,6 +89,12 @@ async function main() {
   select.append(el("option", { value: "" }, "default (normal)"), ...limits.choices.resolution.map((r) => el("option", { value: r }, r)));
   $("resolution-help").textContent = limits.resolution_help;
   $("queue-form").addEventListener("submit", queue);
+  window.addEventListener("resize", () => {
+    clearTimeout(state.resized);
+    state.resized = setTimeout(() => {
+      if (columnsFor($("plot").clientWidth) !== state.columns) refresh();
+    }, 250);
+  });
   await refresh();
 }
 

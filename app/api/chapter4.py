@@ -34,6 +34,7 @@ router = APIRouter(prefix="/api", responses=ERROR_RESPONSES)
 THESIS_RATIOS = [0.2, 0.5, 1.0, 2.0, 5.0, 10.0]  # the thesis's sweep (3.8)
 SEARCHED = 500  # newest sweeps looked through for each reading's match
 ACTIVE = {"queued", "running"}
+PANEL_HEIGHT_PX = 300
 PRIMARY, SECOND = figures.SWEEP_COLOURS[0], figures.SWEEP_COLOURS[1]
 
 
@@ -217,19 +218,25 @@ def _reading_out(chosen: Chosen) -> ReadingOut:
     )
 
 
-def chapter4_figure(chosen: list[Chosen]) -> go.Figure:
+def chapter4_figure(chosen: list[Chosen], columns: int = 3) -> go.Figure:
     """Five panels (thesis Figs. 14-22): each reading's threshold against SR, the thesis's values
-    as open diamonds, the rigid-body value dashed in its reading's colour."""
+    as open diamonds, the rigid-body value dashed in its reading's colour. On 2 or 3 columns
+    the legend takes the sixth cell; on 1 (a phone) it goes below the panels."""
+    grid_rows = len(PANELS) if columns == 1 else math.ceil(6 / columns)
+    cells: list[list[dict[str, Any] | None]] = [
+        [{} if r * columns + c < len(PANELS) else None for c in range(columns)]
+        for r in range(grid_rows)
+    ]
     titles = [
         f"{figures.SCENARIOS[s].label} (Fig. {figures.SCENARIOS[s].thesis_figure})" for s in PANELS
     ]
     fig = make_subplots(
-        rows=2,
-        cols=3,
+        rows=grid_rows,
+        cols=columns,
         subplot_titles=titles,
-        horizontal_spacing=0.08,
-        vertical_spacing=0.16,
-        specs=[[{}, {}, {}], [{}, {}, None]],
+        horizontal_spacing=0.08 if columns == 3 else 0.12,
+        vertical_spacing=0.32 / grid_rows,
+        specs=cells,
     )
     legend_shown: set[str] = set()
 
@@ -240,7 +247,7 @@ def chapter4_figure(chosen: list[Chosen]) -> go.Figure:
 
     fig.update_annotations(font_size=13)  # the panels' titles
     for index, scenario in enumerate(PANELS):
-        row, col = divmod(index, 3)
+        row, col = divmod(index, columns)
         where = {"row": row + 1, "col": col + 1}
         panel = [c for c in chosen if c.reading.scenario == scenario]
         units = {r["unit"] for c in panel for r in _ok_rows(c.data) if r.get("unit")}
@@ -337,12 +344,18 @@ def chapter4_figure(chosen: list[Chosen]) -> go.Figure:
         range=[math.log10(0.15), math.log10(13)],
         showgrid=True,
     )
-    for col in (1, 2, 3):
-        fig.update_xaxes(title_text="SR (–)", row=2, col=col)
-    fig.update_xaxes(title_text="SR (–)", row=1, col=3)
+    for index in range(len(PANELS)):  # an SR title under each panel with nothing below it
+        row, col = divmod(index, columns)
+        if index + columns >= len(PANELS):
+            fig.update_xaxes(title_text="SR (–)", row=row + 1, col=col + 1)
+    if columns == 1:
+        legend = {"orientation": "h", "x": 0, "y": -0.03, "yanchor": "top"}
+    else:  # in the empty last cell
+        legend = {"orientation": "v", "x": 1 - 1 / columns + 0.02, "y": 1 / grid_rows - 0.02,
+                  "xanchor": "left", "yanchor": "top"}  # fmt: skip
     fig.update_layout(
-        height=720,
-        legend={"orientation": "v", "x": 0.70, "y": 0.40, "xanchor": "left", "yanchor": "top"},
+        height=PANEL_HEIGHT_PX * grid_rows + (260 if columns == 1 else 120),
+        legend=legend,
         margin={"l": 60, "r": 20, "t": 80, "b": 50},
         font={"size": 12},
     )
@@ -368,8 +381,11 @@ def read_chapter4(
 
 
 @router.get("/figures/chapter4", response_model=FigureOut)
-def chapter4_figure_route(sessions: SessionsDep) -> Response:
+def chapter4_figure_route(
+    sessions: SessionsDep,
+    columns: Annotated[int, Query(ge=1, le=3, description="panels per row (1 on a phone)")] = 3,
+) -> Response:
     """The five scenarios' panels (thesis Figs. 14-22) as Plotly JSON."""
     with transaction(sessions) as session:
-        fig = chapter4_figure(_choose(session))
+        fig = chapter4_figure(_choose(session), columns)
     return figure_response(fig)

@@ -113,3 +113,19 @@ def test_the_figure_has_a_panel_a_scenario_with_the_thesis_and_the_rigid_value(
     assert {t["meta"]["reading"] for t in rigid} == set(lines)
     assert all(t["y"] == [12.5, 12.5] for t in rigid)
     assert sum(bool(t.get("showlegend", True)) for t in rigid) == 1
+
+
+def test_the_figure_stacks_its_panels_on_a_narrow_screen(client: TestClient):
+    """columns=1 (the page asks for it below 640 px): five panels one under the other, the
+    legend below them; 2: three rows with the legend in the sixth cell; 4: refused."""
+    one = client.get("/api/figures/chapter4", params={"columns": 1}).json()["layout"]
+    tops = [one[f"yaxis{i or ''}"]["domain"][1] for i in (0, 2, 3, 4, 5)]
+    assert tops == sorted(tops, reverse=True) and len(set(tops)) == 5
+    assert all(one[f"xaxis{i or ''}"]["domain"] == one["xaxis"]["domain"] for i in (2, 3, 4, 5))
+    assert one["legend"]["orientation"] == "h"
+    two = client.get("/api/figures/chapter4", params={"columns": 2}).json()["layout"]
+    assert two["xaxis"]["domain"] == two["xaxis3"]["domain"] == two["xaxis5"]["domain"]
+    assert two["legend"]["x"] > two["xaxis5"]["domain"][1]  # beside the fifth panel
+    assert two["height"] < one["height"]
+    refused = client.get("/api/figures/chapter4", params={"columns": 4})
+    assert refused.status_code == 422 and "columns" in refused.text

@@ -601,4 +601,10 @@ def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_
         0.2: 6.55, 1: 7.21, 10: 7.39
     }  # fmt: skip
     screenshot(page, tmp_path, "dashboard-chapter4.png")
+    # on a phone's width the page redraws the panels one under another (columns=1)
+    page.set_viewport_size({"width": 420, "height": 900})
+    page.wait_for_function("document.getElementById('plot').layout.legend.orientation === 'h'")
+    layout = page.evaluate("document.getElementById('plot').layout")
+    assert layout["xaxis5"]["domain"] == layout["xaxis"]["domain"]
+    screenshot(page, tmp_path, "dashboard-chapter4-narrow.png")
     assert console.errors == []
