@@ -86,7 +86,7 @@ class ThresholdResult:
 
 # scenario-specific options and their ranges (None: checked by the scenario itself)
 SCENARIO_OPTIONS: dict[str, dict[str, Range | None]] = {
-    "tilt": {"ramp_deg_per_s": Range(0.01, 5.0, "deg/s")},
+    "tilt": {"ramp_deg_per_s": Range(0.01, 5.0, "deg/s"), "mirrored": None},
     "lateral": {"ramp_n_per_s": Range(0.5, 200.0, "N/s"), "push": None},
     "curb": {"curb_height_m": Range(0.01, 0.15, "m")},
     "pothole": {
@@ -221,6 +221,7 @@ class Timer:
 
 # --------------------------------------------------------------------------- ramp scenarios
 HIGH_SIDE_WHEELS = (0, 2)  # front-left and rear-left: +Y, the side that lifts
+LOW_SIDE_WHEELS = (1, 3)  # the side that lifts when a scenario is mirrored (a symmetry check)
 
 
 def preload_quasi_statically(
@@ -237,7 +238,12 @@ def preload_quasi_statically(
 
 
 def ramp_until_lift_off(
-    model: LiftModel, apply: Callable[[float], None], start: float, rate: float, limit: float
+    model: LiftModel,
+    apply: Callable[[float], None],
+    start: float,
+    rate: float,
+    limit: float,
+    wheels: tuple[int, ...] = HIGH_SIDE_WHEELS,
 ) -> list[tuple[float, float]]:
     """Raise the load from `start` at `rate` per second until the high-side wheels carry nothing
     (or `limit`); samples (load, summed high-side normal force N) every 10 ms."""
@@ -252,7 +258,7 @@ def ramp_until_lift_off(
         if i % every:
             continue
         wf = model.last_wheel_forces
-        samples.append((value, sum(wf[j] for j in HIGH_SIDE_WHEELS)))
+        samples.append((value, sum(wf[j] for j in wheels)))
         if samples[-1][1] <= 0.0:
             break
     return samples
@@ -282,12 +288,14 @@ def ramp_threshold(
     rate: float,
     limit: float,
     window_width: float,
+    wheels: tuple[int, ...] = HIGH_SIDE_WHEELS,
 ) -> tuple[float, float]:
     """The ramp scenarios' one run: preload to `start` quasi-statically, ramp at `rate` until
-    lift-off (or `limit`), read the lift-off load by a line through the last `window_width`,
-    close the model. (value, NaN if no lift-off; simulated seconds, settling included)."""
+    `wheels` lift off (or `limit`), read the lift-off load by a line through the last
+    `window_width`, close the model. (value, NaN if no lift-off; simulated seconds, settling
+    included)."""
     preload_quasi_statically(model, apply, start)
-    samples = ramp_until_lift_off(model, apply, start, rate, limit)
+    samples = ramp_until_lift_off(model, apply, start, rate, limit, wheels)
     simulated_s = model.steps_taken * model.dt
     model.close()
     return lift_off_value(samples, window_width), simulated_s

@@ -20,8 +20,11 @@ import math
 
 from sim import iso16368
 from sim.assembly import settled_lift
+from sim.limits import InputError
 from sim.model import LiftModel
 from sim.scenarios.common import (
+    HIGH_SIDE_WHEELS,
+    LOW_SIDE_WHEELS,
     Options,
     ThresholdResult,
     Timer,
@@ -39,9 +42,9 @@ MAX_ANGLE_DEG = 15.0
 CRITERION = "high-side (+Y) wheels' summed normal force reaches zero (wheel lift-off)"
 
 
-def _tilt_gravity(model: LiftModel, angle_rad: float) -> None:
+def _tilt_gravity(model: LiftModel, angle_rad: float, toward: float = -1.0) -> None:
     g = model.params.gravity
-    model.set_gravity((0.0, -g * math.sin(angle_rad), -g * math.cos(angle_rad)))
+    model.set_gravity((0.0, toward * g * math.sin(angle_rad), -g * math.cos(angle_rad)))
 
 
 def run(options: Options) -> ThresholdResult:
@@ -54,11 +57,17 @@ def run(options: Options) -> ThresholdResult:
     model = settled_lift(params, options.platform_height_m, options.time_step_s)
     pre = PRE_ANGLE_FRACTION * rigid_deg
 
+    # `mirrored` (internal, a symmetry check): tilt toward +Y and read the -Y wheels' lift-off
+    mirrored = options.extra.get("mirrored", False)
+    if not isinstance(mirrored, bool):
+        raise InputError("mirrored", mirrored, "true or false")
+    toward, wheels = (1.0, LOW_SIDE_WHEELS) if mirrored else (-1.0, HIGH_SIDE_WHEELS)
+
     def tilt_to(angle_deg: float) -> None:
-        _tilt_gravity(model, math.radians(angle_deg))
+        _tilt_gravity(model, math.radians(angle_deg), toward)
 
     # a line through the last 0.3 deg
-    angle, simulated_s = ramp_threshold(model, tilt_to, pre, rate, MAX_ANGLE_DEG, 0.3)
+    angle, simulated_s = ramp_threshold(model, tilt_to, pre, rate, MAX_ANGLE_DEG, 0.3, wheels)
     details = {
         "simulated_s": round(simulated_s, 3),
         "ramp_deg_per_s": rate,

@@ -111,6 +111,21 @@ def test_tilt_threshold_converges_when_the_time_step_halves() -> None:
     assert abs(half - full) < max(2 * 0.01, 0.01 * full)
 
 
+@pytest.mark.parametrize("ratio", [0.2, 10.0])
+def test_tilting_the_other_way_tips_at_the_same_angle(ratio: float) -> None:
+    """Mirror symmetry: the lift is symmetric about its XZ plane, so tilted toward +Y it lifts
+    its -Y wheels at the angle at which, tilted toward -Y, it lifts its +Y wheels. It fails if a
+    bushing, roller, hold-down or tyre differs from its mirror image, or if PyBullet's solver
+    treats the two sides differently (at SR 0.2 the base connections carry most of the lean).
+    Session 22: equal to the four digits reported at SR 0.2, 1 and 10."""
+    usual = threshold("tilt", ratio)
+    mirrored = threshold("tilt", ratio, mirrored=True)
+    assert mirrored["threshold"] == pytest.approx(usual["threshold"], abs=1e-3)
+    assert mirrored["success"] and usual["success"]
+    with pytest.raises(InputError, match="mirrored"):
+        threshold("tilt", ratio, mirrored="yes")
+
+
 def test_tilt_rises_with_stiffness_and_flattens_above_two() -> None:
     values = [threshold("tilt", r)["threshold"] for r in (0.2, 1.0, 2.0, 10.0)]
     assert values == sorted(values)
