@@ -149,6 +149,17 @@ async function listExamples() {
   }
 }
 
+// Delete a stored diagnosis (DELETE /api/diagnoses/{id}; its report stays while another reuses it).
+async function remove(id) {
+  if (!window.confirm(`Delete diagnosis ${id} and its report?`)) return;
+  try {
+    await api(`/diagnoses/${id}`, { method: "DELETE" });
+  } catch (err) {
+    statusEl.textContent = `could not delete diagnosis ${id}: ${err.message}`;
+  }
+  await listHistory();
+}
+
 // The stored diagnoses, newest first, each a link to its report (this page with ?id=N).
 async function listHistory() {
   const list = document.getElementById("history-list");
@@ -163,6 +174,7 @@ async function listHistory() {
               el("a", { href: `/diagnosis.html?id=${d.id}` }, `Diagnosis ${d.id}`),
               `: ${d.title || d.kind} · ${d.status}${d.verdict ? `, ${d.verdict}` : ""}${d.reused ? " (reused)" : ""} · `,
               el("time", { datetime: d.created_at }, fmtTime(d.created_at)),
+              el("button", { type: "button", class: "small", "aria-label": `Delete diagnosis ${d.id}`, onclick: () => remove(d.id) }, "Delete"),
             ),
           )
         : [el("li", {}, "None yet.")]),

@@ -27,7 +27,7 @@ from app.api.routes import ERROR_RESPONSES, result_rows
 from app.store import sweeps
 from app.store.db import transaction
 from app.store.models import Sweep
-from sim.limits import STIFFNESS_RATIO
+from sim.limits import PLATFORM_HEIGHT_M, STIFFNESS_RATIO
 
 router = APIRouter(prefix="/api", responses=ERROR_RESPONSES)
 
@@ -36,6 +36,12 @@ SEARCHED = 500  # newest sweeps looked through for each reading's match
 ACTIVE = {"queued", "running"}
 PANEL_HEIGHT_PX = 300
 PRIMARY, SECOND = figures.SWEEP_COLOURS[0], figures.SWEEP_COLOURS[1]
+
+
+# the conditions of thesis 3.8, which a sweep may also state explicitly: full height, the 1 ms
+# step, and the rated loads on (the fall arrest: unloaded; sim.scenarios.common.DEFAULT_LOADS)
+THESIS_CONDITIONS: dict[str, Any] = {"platform_height_m": PLATFORM_HEIGHT_M.high,
+                                     "time_step_s": 1e-3}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -49,10 +55,20 @@ class Reading:
     defaults: tuple[tuple[str, Any], ...] = ()  # what an absent option means
     second: bool = False  # the panel's second curve (drawn in the second colour)
 
+    def at_thesis_condition(self, key: str, value: Any) -> bool:
+        """An option given at the thesis's own value (it changes nothing)."""
+        if key == "loads":
+            return bool(value == (self.scenario != "fall-arrest"))
+        return key in THESIS_CONDITIONS and bool(value == THESIS_CONDITIONS[key])
+
     def matches(self, sweep: Sweep) -> bool:
         if sweep.kind != "threshold" or sweep.scenario != self.scenario:
             return False
-        given = {k: v for k, v in (sweep.options or {}).items() if k != "resolution"}
+        given = {
+            k: v
+            for k, v in (sweep.options or {}).items()
+            if k != "resolution" and not self.at_thesis_condition(k, v)
+        }
         wanted = dict(self.options)
         for key, default in self.defaults:
             given.setdefault(key, default)

@@ -64,12 +64,16 @@ def test_a_reading_takes_the_newest_sweep_at_the_thesiss_conditions_only(
     _sweep(client, "lateral", [1.0], platform_height_m=3.0)  # not the thesis's condition
     _sweep(client, "fall-arrest", [1.0], absorber_force_n=6000.0)  # not the shipped history
     _sweep(client, "fall-arrest", [1.0], drop_height_m=1.83)
+    _sweep(client, "tilt", [1.0], loads=False)  # unloaded: not the thesis's tilt
+    stated = _sweep(client, "tilt", [1.0], platform_height_m=5.8, time_step_s=0.001, loads=True)
+    _sweep(client, "tilt", [1.0], time_step_s=0.0005)  # a finer step: not the chapter's run
     run_queued_jobs(store)
     readings = _readings(client)
     assert readings["lateral-ramp"]["sweep_id"] == ramp
     assert readings["lateral-step"]["sweep_id"] is None
     assert readings["fall-arrest-1.83"]["sweep_id"] == 4  # drop given, as the default
     assert readings["fall-arrest-3.35"]["sweep_id"] is None
+    assert readings["tilt"]["sweep_id"] == stated  # the thesis's conditions, stated explicitly
     # a newer matching sweep still queued does not hide the one with results: it is pending
     explicit = _sweep(client, "lateral", [0.5, 2.0], push="ramp", resolution="fine")
     readings = _readings(client)

@@ -531,6 +531,18 @@ def test_the_diagnosis_page_diagnoses_a_shipped_example_with_the_tabs_token(
     earlier.locator("a").click()
     page.wait_for_selector("#summary:not([hidden])")
     assert page.inner_text("#verdict") == "effect_found"
+    # Its Delete button asks first: dismissed, the diagnosis stays; confirmed, it is gone from
+    # the list and from the API.
+    earlier = page.locator(f'#history-list li[data-diagnosis-id="{diagnosis_id}"]')
+    page.once("dialog", lambda dialog: dialog.dismiss())
+    earlier.locator("button", has_text="Delete").click()
+    page.wait_for_timeout(300)
+    assert earlier.count() == 1
+    page.once("dialog", lambda dialog: dialog.accept())
+    earlier.locator("button", has_text="Delete").click()
+    earlier.wait_for(state="detached")
+    with httpx2.Client(base_url=served, timeout=30) as api:
+        assert api.get(f"/api/diagnoses/{diagnosis_id}").status_code == 404
     assert console.errors == []
 
 
