@@ -21,7 +21,17 @@ function cell(point) {
 
 function table(chapter) {
   const ratios = chapter.stiffness_ratios;
-  const head = el("tr", {}, el("th", { scope: "col" }, "Reading"), ...ratios.map((r) => el("th", { scope: "col" }, `SR ${fmt(r, 3)}`)), el("th", { scope: "col" }, "Sweep"));
+  const head = el(
+    "tr",
+    {},
+    el("th", { scope: "col" }, "Reading"),
+    ...ratios.map((r) => el("th", { scope: "col" }, `SR ${fmt(r, 3)}`)),
+    el("th", { scope: "col" }, "Worn: SR 0.2 vs 1"),
+    el("th", { scope: "col" }, "Stiff: SR 10 vs 1"),
+    el("th", { scope: "col" }, "Sweep"),
+  );
+  const change = (ours, theirs) =>
+    Number.isFinite(ours) ? el("span", {}, pct(ours), Number.isFinite(theirs) ? el("span", { class: "muted" }, ` (thesis ${pct(theirs)})`) : "") : "–";
   const rows = chapter.readings.map((reading) => {
     const at = (ratio) => reading.points.find((p) => Math.abs(p.stiffness_ratio - ratio) < 1e-9);
     const sweep = reading.sweep_id
@@ -31,7 +41,10 @@ function table(chapter) {
       ? [" · newer ", el("a", { href: `/sweep.html?id=${reading.pending_sweep_id}` }, `${reading.pending_sweep_id}`), " running"]
       : [];
     const label = reading.unit ? `${reading.label} (${reading.unit})` : reading.label;
-    return el("tr", { "data-reading": reading.key }, el("th", { scope: "row" }, label), ...ratios.map((r) => el("td", { class: "num" }, cell(at(r)))), el("td", {}, sweep, ...pending));
+    return el("tr", { "data-reading": reading.key }, el("th", { scope: "row" }, label), ...ratios.map((r) => el("td", { class: "num" }, cell(at(r)))),
+      el("td", { class: "num", "data-column": "worn" }, change(reading.sr_0_2_vs_sr_1_pct, reading.thesis_sr_0_2_vs_sr_1_pct)),
+      el("td", { class: "num", "data-column": "stiff" }, change(reading.sr_10_vs_sr_1_pct, reading.thesis_sr_10_vs_sr_1_pct)),
+      el("td", {}, sweep, ...pending));
   });
   return el("table", {}, el("caption", { class: "visually-hidden" }, "Each reading's threshold at the thesis's ratios, beside the thesis's value"), el("thead", {}, head), el("tbody", {}, rows));
 }

@@ -147,6 +147,12 @@ class ReadingOut(BaseModel):
     )
     unit: str | None
     points: list[PointOut]
+    sr_0_2_vs_sr_1_pct: float | None = Field(
+        description="what worn (softer) base connections do: ours at SR 0.2 against SR 1"
+    )
+    thesis_sr_0_2_vs_sr_1_pct: float | None = Field(description="the same from the thesis's values")
+    sr_10_vs_sr_1_pct: float | None = Field(description="stiffer: ours at SR 10 against SR 1")
+    thesis_sr_10_vs_sr_1_pct: float | None = Field(description="the same from the thesis's values")
 
 
 class Chapter4Out(BaseModel):
@@ -220,7 +226,23 @@ def _reading_out(chosen: Chosen) -> ReadingOut:
                 result_id=int(r["result_id"]),
             )
         )
+    ours: dict[float, float | None] = {p.stiffness_ratio: p.threshold for p in points}
+
+    def change(values: dict[float, float | None], ratio: float) -> float | None:
+        at, unit_value = values.get(ratio), values.get(1.0)
+        return None if at is None or not unit_value else 100 * (at - unit_value) / abs(unit_value)
+
+    theirs = {
+        r: figures.thesis_threshold(
+            reading.scenario, r, unit or figures.SCENARIOS[reading.scenario].thesis_unit
+        )
+        for r in (0.2, 1.0, 10.0)
+    }
     return ReadingOut(
+        sr_0_2_vs_sr_1_pct=change(ours, 0.2),
+        thesis_sr_0_2_vs_sr_1_pct=change(theirs, 0.2),
+        sr_10_vs_sr_1_pct=change(ours, 10.0),
+        thesis_sr_10_vs_sr_1_pct=change(theirs, 10.0),
         key=reading.key,
         scenario=reading.scenario,
         label=reading.label,

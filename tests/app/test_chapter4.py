@@ -53,6 +53,12 @@ def test_the_preset_queues_the_seven_readings_and_each_finds_its_own_sweep(
     assert tilt[1.0]["threshold"] == 11.0 and tilt[1.0]["thesis"] == 7.21
     assert tilt[1.0]["vs_thesis_pct"] == pytest.approx(100 * (11.0 - 7.21) / 7.21)
     assert tilt[0.5]["thesis"] is None and tilt[0.5]["vs_thesis_pct"] is None
+    # what wear (SR 0.2) and stiffening (SR 10) do, against SR 1, ours and the thesis's
+    assert readings["tilt"]["sr_0_2_vs_sr_1_pct"] == pytest.approx(100 * (10.2 - 11) / 11)
+    assert readings["tilt"]["thesis_sr_0_2_vs_sr_1_pct"] == pytest.approx(100 * (6.55 / 7.21 - 1))
+    assert readings["tilt"]["sr_10_vs_sr_1_pct"] == pytest.approx(100 * (20 - 11) / 11)
+    assert readings["tilt"]["thesis_sr_10_vs_sr_1_pct"] == pytest.approx(100 * (7.39 / 7.21 - 1))
+    assert readings["fall-arrest-1.83"]["thesis_sr_0_2_vs_sr_1_pct"] is None  # a trend only
     assert all(p["thesis"] is None for p in readings["fall-arrest-1.83"]["points"])
     assert client.get("/api/chapter4", params={"resolution": "rough"}).status_code == 422
 
@@ -70,6 +76,7 @@ def test_a_reading_takes_the_newest_sweep_at_the_thesiss_conditions_only(
     run_queued_jobs(store)
     readings = _readings(client)
     assert readings["lateral-ramp"]["sweep_id"] == ramp
+    assert readings["lateral-ramp"]["sr_0_2_vs_sr_1_pct"] is None  # SR 1 only
     assert readings["lateral-step"]["sweep_id"] is None
     assert readings["fall-arrest-1.83"]["sweep_id"] == 4  # drop given, as the default
     assert readings["fall-arrest-3.35"]["sweep_id"] is None

@@ -21,6 +21,7 @@ from app.api.main import create_app
 from app.settings import Settings
 from app.store import migrate
 from app.store.db import make_engine
+from cli import service
 from cli.service import register
 from tests.app.conftest import Store
 from tests.app.fake_jobs import run_fake_job
@@ -91,23 +92,29 @@ def test_submit_wait_status_and_results(server: str, tmp_path: Path):
     assert len(exported.output.splitlines()) == 4
 
 
-def test_a_response_sweeps_results_are_its_metrics(server: str, tmp_path: Path):
+@pytest.fixture
+def wide_console(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Tables at 250 columns, whatever the terminal (or COLUMNS) the tests run under."""
+    monkeypatch.setattr(service.console, "width", 250)
+
+
+def test_a_response_sweeps_results_are_its_metrics(server: str, tmp_path: Path, wide_console: None):
     """Until session 22 a response sweep's table showed its threshold columns: all None."""
     body = tmp_path / "response.json"
     body.write_text(json.dumps({"kind": "response", "test": "curb", "stiffness_ratios": [0.5]}))
     assert runner.invoke(cli(), ["sweep", "submit", str(body), "--server", server, "--wait"])
-    wide = {"COLUMNS": "200"}
-    table = runner.invoke(cli(), ["sweep", "results", "1", "--server", server], env=wide)
+    table = runner.invoke(cli(), ["sweep", "results", "1", "--server", server])
     assert table.exit_code == 0, table.output
     head, row = table.output.splitlines()[2], table.output.splitlines()[4]
     assert "pitch_frequency_hz" in head and "threshold" not in head
     assert row.split("│")[1:3] == [" 0.5             ", " 1.5                "], row
 
 
-def test_chapter4_queues_the_seven_readings_and_tables_them_beside_the_thesis(server: str):
-    wide = {"COLUMNS": "250"}
+def test_chapter4_queues_the_seven_readings_and_tables_them_beside_the_thesis(
+    server: str, wide_console: None
+):
     args = ["sweep", "chapter4", "--server", server, "--resolution", "coarse", "--wait"]
-    done = runner.invoke(cli(), args, env=wide)
+    done = runner.invoke(cli(), args)
     assert done.exit_code == 0, done.output
     assert "batch 1: sweeps 1, 2, 3, 4, 5, 6, 7 queued" in done.output
     rows = {line.split("│")[1].strip(): line for line in done.output.splitlines() if "│" in line}
