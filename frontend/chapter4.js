@@ -16,7 +16,7 @@ function cell(point) {
   if (!point) return "–";
   const ours = fmt(point.threshold);
   if (!Number.isFinite(point.thesis)) return ours;
-  return el("span", {}, ours, el("span", { class: "muted" }, ` (${fmt(point.thesis)}, ${pct(point.vs_thesis_pct)})`));
+  return el("span", {}, ours, el("span", { class: "muted sub" }, `(${fmt(point.thesis)}, ${pct(point.vs_thesis_pct)})`));
 }
 
 function table(chapter) {
@@ -31,7 +31,7 @@ function table(chapter) {
     el("th", { scope: "col" }, "Sweep"),
   );
   const change = (ours, theirs) =>
-    Number.isFinite(ours) ? el("span", {}, pct(ours), Number.isFinite(theirs) ? el("span", { class: "muted" }, ` (thesis ${pct(theirs)})`) : "") : "–";
+    Number.isFinite(ours) ? el("span", {}, pct(ours), Number.isFinite(theirs) ? el("span", { class: "muted sub" }, `(thesis ${pct(theirs)})`) : "") : "–";
   const rows = chapter.readings.map((reading) => {
     const at = (ratio) => reading.points.find((p) => Math.abs(p.stiffness_ratio - ratio) < 1e-9);
     const sweep = reading.sweep_id
@@ -46,7 +46,7 @@ function table(chapter) {
       el("td", { class: "num", "data-column": "stiff" }, change(reading.sr_10_vs_sr_1_pct, reading.thesis_sr_10_vs_sr_1_pct)),
       el("td", {}, sweep, ...pending));
   });
-  return el("table", {}, el("caption", { class: "visually-hidden" }, "Each reading's threshold at the thesis's ratios, beside the thesis's value"), el("thead", {}, head), el("tbody", {}, rows));
+  return el("table", { class: "chapter-table" }, el("caption", { class: "visually-hidden" }, "Each reading's threshold at the thesis's ratios, beside the thesis's value"), el("thead", {}, head), el("tbody", {}, rows));
 }
 
 // panels per row: one on a phone, two on a tablet, three on a laptop

@@ -601,7 +601,10 @@ def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_
     assert line["y"] == [r["threshold"] for r in rows]
     assert chapter["tilt"]["sweep_id"] == tilt["id"]
     page.locator("#summary", has_text="readings finished").wait_for()
-    cells = page.locator('tr[data-reading="tilt"] td').all_inner_texts()
+    # a cell is our value over "(thesis, deviation)" on a second line
+    cells = [
+        " ".join(c.split()) for c in page.locator('tr[data-reading="tilt"] td').all_inner_texts()
+    ]
     ours, thesis = rows[0]["threshold"], 6.55
     assert cells[0].startswith(f"{ours:.4g} (6.55, ")  # SR 0.2, with the thesis's value
     shown = float(cells[0].split(", ")[1].rstrip(" %)").replace("−", "-").replace("±", ""))
