@@ -31,7 +31,7 @@ function table(chapter) {
     el("th", { scope: "col" }, "Sweep"),
   );
   const change = (ours, theirs) =>
-    Number.isFinite(ours) ? el("span", {}, pct(ours), Number.isFinite(theirs) ? el("span", { class: "muted sub" }, `(thesis ${pct(theirs)})`) : "") : "–";
+    el("span", {}, Number.isFinite(ours) ? pct(ours) : "–", Number.isFinite(theirs) ? el("span", { class: "muted sub" }, `(thesis ${pct(theirs)})`) : "");
   const rows = chapter.readings.map((reading) => {
     const at = (ratio) => reading.points.find((p) => Math.abs(p.stiffness_ratio - ratio) < 1e-9);
     const sweep = reading.sweep_id
@@ -68,7 +68,7 @@ async function refresh() {
     const missing = chapter.readings.length - stored.length;
     const parts = [`${stored.length - active.length} of ${chapter.readings.length} readings finished`];
     if (active.length) parts.push(`${active.length} running or queued (refreshing)`);
-    if (missing) parts.push(`${missing} not run yet: queue them below`);
+    if (missing) parts.push(`${missing} not run yet: queue them above`);
     setStatus($("summary"), parts.join("; "), "info");
     if (active.length) state.timer = setTimeout(refresh, POLL_MS);
   } catch (error) {

@@ -249,7 +249,7 @@ async function refresh() {
     state.sweeps = await api("/sweeps?limit=100");
     const tbody = $("sweeps").querySelector("tbody");
     tbody.replaceChildren(...state.sweeps.map(sweepRow));
-    if (!state.sweeps.length) tbody.append(el("tr", {}, el("td", { colspan: 8 }, "No sweeps yet: submit one below.")));
+    if (!state.sweeps.length) tbody.append(el("tr", {}, el("td", { colspan: 8 }, "No sweeps yet: submit one below, or queue the thesis's whole chapter on the ", el("a", { href: "/chapter4.html" }, "Chapter 4 page"), ".")));
     active = state.sweeps.some((s) => !FINAL.has(s.status));
     setStatus($("list-status"), active ? "Workers are running: progress updates every second." : "");
     updateCompare();

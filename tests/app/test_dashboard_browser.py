@@ -610,7 +610,8 @@ def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_
     shown = float(cells[0].split(", ")[1].rstrip(" %)").replace("−", "-").replace("±", ""))
     assert shown == pytest.approx(100 * (ours - thesis) / thesis, abs=0.051)
     assert cells[1] == "–"  # SR 0.5: not in this sweep
-    assert page.inner_text('tr[data-reading="tilt"] td[data-column="worn"]') == "–"  # no SR 1
+    worn = page.inner_text('tr[data-reading="tilt"] td[data-column="worn"]').split()
+    assert worn == ["–", "(thesis", "−9.2", "%)"]  # no SR 1 of ours; the thesis's 6.55 / 7.21
     assert cells[-1].startswith(f"{tilt['id']} (done, coarse)")
     (thesis_marks,) = [t for t in plotted(page, "thesis") if t["meta"]["scenario"] == "tilt"]
     assert dict(zip(thesis_marks["x"], thesis_marks["y"], strict=True)) == {
