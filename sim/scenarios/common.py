@@ -92,6 +92,7 @@ SCENARIO_OPTIONS: dict[str, dict[str, Range | None]] = {
     "pothole": {
         "pothole_size_m": Range(0.3, 1.5, "m"),
         "speed_m_per_s": Range(0.05, 2.5, "m/s"),
+        "mirrored": None,
     },
     "fall-arrest": {"drop_height_m": None, "force_csv": None, "absorber_force_n": ABSORBER_FORCE_N},
 }

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from sim import iso16368, terrain
 from sim.assembly import set_travel_speed, settled_lift
+from sim.limits import InputError
 from sim.params import LiftParams
 from sim.scenarios.common import (
     Options,
@@ -44,15 +45,27 @@ CRITERION = (
 )
 
 
-def layout(params: LiftParams) -> tuple[float, tuple[float, float, float], tuple[float, float]]:
-    """(pothole leading-edge x, right rear wheel ground point, device front-right point (x, y))."""
+def layout(
+    params: LiftParams, side: float = -1.0
+) -> tuple[float, tuple[float, float, float], tuple[float, float]]:
+    """(pothole leading-edge x, right rear wheel ground point, device front-right point (x, y));
+    side +1 mirrors it: the left front wheel drops, the lift stands on its left rear wheel."""
     g = params.geometry
     x_lead = g["wheel_centre_x_m"] + g["wheelbase_m"] / 2 + APPROACH_GAP_M
-    rear = (g["wheel_centre_x_m"] - g["wheelbase_m"] / 2, -g["track_m"] / 2, 0.0)
+    rear = (g["wheel_centre_x_m"] - g["wheelbase_m"] / 2, side * g["track_m"] / 2, 0.0)
     base_cm = params.parts["base"]["cm_m"]
-    right = [(p[0] + base_cm[0], p[1] + base_cm[1]) for p in ppd_points(params, 0.0) if p[1] < 0]
-    front = max(right, key=lambda p: p[0])
+    points = [(p[0] + base_cm[0], p[1] + base_cm[1]) for p in ppd_points(params, 0.0)]
+    front = max((p for p in points if p[1] * side > 0), key=lambda p: p[0])
     return x_lead, rear, front
+
+
+def side_of(options: Options) -> float:
+    """-1: the right front wheel drops (the thesis's test); +1 with the internal `mirrored`
+    option, the left one (a symmetry check)."""
+    mirrored = options.extra.get("mirrored", False)
+    if not isinstance(mirrored, bool):
+        raise InputError("mirrored", mirrored, "true or false")
+    return 1.0 if mirrored else -1.0
 
 
 class PotholeRig:
@@ -61,8 +74,11 @@ class PotholeRig:
     def __init__(self, options: Options, size_m: float):
         self.params = params = options.params(loads=True)
         self.speed_m_per_s = float(options.extra.get("speed_m_per_s", ELEVATED_SPEED_M_PER_S))
-        x_lead, rear, device = layout(params)
-        road = terrain.pothole(x_lead, size_m, POTHOLE_DEPTH_M, -params.geometry["track_m"] / 2)
+        side = side_of(options)
+        x_lead, rear, device = layout(params, side)
+        road = terrain.pothole(
+            x_lead, size_m, POTHOLE_DEPTH_M, side * params.geometry["track_m"] / 2
+        )
         self.model = settled_lift(params, options.platform_height_m, options.time_step_s, road)
         self.snap = self.model.snapshot()
         self.axis = axis_through(rear, (x_lead, device[1], 0.0), towards=(0.0, 0.0, 0.0))

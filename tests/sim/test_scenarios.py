@@ -112,6 +112,21 @@ def test_tilt_threshold_converges_when_the_time_step_halves() -> None:
 
 
 @pytest.mark.parametrize("ratio", [0.2, 10.0])
+def test_the_left_front_wheel_in_the_pothole_tips_at_the_right_ones_guard_height(
+    ratio: float,
+) -> None:
+    """Mirror symmetry in the one asymmetric test: the pothole under the left front wheel (the
+    internal mirrored option: the lift then stands on its left rear wheel and the left guard)
+    gives the right front wheel's guard height. It involves the guards, the drive's cut-out and
+    the terrain on one side only. Session 22: 20.54 / 25.247 / 26.041 mm at SR 0.2 / 1 / 10 both
+    ways, in the same number of simulations; with the base's CM 5 mm to +Y, 25.545 and 24.95."""
+    usual = threshold("pothole", ratio)
+    mirrored = threshold("pothole", ratio, mirrored=True)
+    assert mirrored["threshold"] == pytest.approx(usual["threshold"], abs=0.01)
+    assert mirrored["simulations"] == usual["simulations"]
+
+
+@pytest.mark.parametrize("ratio", [0.2, 10.0])
 def test_tilting_the_other_way_tips_at_the_same_angle(ratio: float) -> None:
     """Mirror symmetry: the lift is symmetric about its XZ plane, so tilted toward +Y it lifts
     its -Y wheels at the angle at which, tilted toward -Y, it lifts its +Y wheels. It fails if a
