@@ -10,9 +10,11 @@ POST /api/batches. Nothing here simulates.
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 from dataclasses import dataclass
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import plotly.graph_objects as go
 from fastapi import APIRouter, Query, Response
@@ -23,7 +25,7 @@ from sqlalchemy.orm import Session
 from app.api import figures
 from app.api.dashboard import FigureOut, figure_response
 from app.api.deps import SessionsDep
-from app.api.routes import ERROR_RESPONSES, result_rows
+from app.api.routes import CSV_RESPONSE, ERROR_RESPONSES, result_rows
 from app.store import sweeps
 from app.store.db import transaction
 from app.store.models import Sweep
@@ -400,22 +402,48 @@ def chapter4_figure(chosen: list[Chosen], columns: int = 3) -> go.Figure:
     return fig
 
 
-@router.get("/chapter4", response_model=Chapter4Out)
+CSV_COLUMNS = [
+    "reading", "scenario", "sweep_id", "resolution", "stiffness_ratio", "threshold", "unit",
+    "thesis", "vs_thesis_pct", "iso16368_rigid", "result_id",
+]  # fmt: skip
+
+
+@router.get("/chapter4", response_model=Chapter4Out, responses=CSV_RESPONSE)
 def read_chapter4(
     sessions: SessionsDep,
     resolution: Annotated[
         str | None,
         Query(pattern="^(coarse|normal|fine)$", description="the preset batch's resolution"),
     ] = None,
-) -> Chapter4Out:
+    format: Literal["json", "csv"] = "json",
+) -> Any:
     """Each of the seven readings' newest sweep at the thesis's conditions, point by point beside
-    the thesis's values, and the batch body that queues all of them at SR 0.2-10."""
+    the thesis's values, and the batch body that queues all of them at SR 0.2-10. `?format=csv`:
+    a row a point, each with the result id whose provenance GET /api/results/{id} gives."""
     with transaction(sessions) as session:
         chosen = _choose(session)
         readings = [_reading_out(c) for c in chosen]
-    return Chapter4Out(
-        readings=readings, batch=preset_batch(resolution), stiffness_ratios=THESIS_RATIOS
-    )
+    if format == "json":
+        return Chapter4Out(
+            readings=readings, batch=preset_batch(resolution), stiffness_ratios=THESIS_RATIOS
+        )
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS)
+    writer.writeheader()
+    for reading in readings:
+        for point in reading.points:
+            writer.writerow(
+                {
+                    "reading": reading.key,
+                    "scenario": reading.scenario,
+                    "sweep_id": reading.sweep_id,
+                    "resolution": reading.resolution or "normal",
+                    "unit": reading.unit,
+                    **point.model_dump(),
+                }
+            )
+    headers = {"Content-Disposition": 'attachment; filename="chapter4.csv"'}
+    return Response(buffer.getvalue(), media_type="text/csv", headers=headers)
 
 
 @router.get("/figures/chapter4", response_model=FigureOut)

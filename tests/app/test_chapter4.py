@@ -61,6 +61,14 @@ def test_the_preset_queues_the_seven_readings_and_each_finds_its_own_sweep(
     assert readings["fall-arrest-1.83"]["thesis_sr_0_2_vs_sr_1_pct"] is None  # a trend only
     assert all(p["thesis"] is None for p in readings["fall-arrest-1.83"]["points"])
     assert client.get("/api/chapter4", params={"resolution": "rough"}).status_code == 422
+    # the same points as a spreadsheet, each with the result id that holds its provenance
+    table = client.get("/api/chapter4", params={"format": "csv"})
+    assert table.headers["content-type"].startswith("text/csv")
+    lines = [line.split(",") for line in table.text.splitlines()]
+    assert lines[0] == chapter4.CSV_COLUMNS and len(lines) == 1 + 42
+    tilt_one = next(r for r in lines[1:] if r[0] == "tilt" and r[4] == "1.0")
+    assert tilt_one[5:8] == ["11.0", "deg", "7.21"] and tilt_one[3] == "coarse"
+    assert client.get(f"/api/results/{tilt_one[10]}").json()["stiffness_ratio"] == 1.0
 
 
 def test_a_reading_takes_the_newest_sweep_at_the_thesiss_conditions_only(

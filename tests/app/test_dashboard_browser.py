@@ -617,6 +617,7 @@ def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_
     assert dict(zip(thesis_marks["x"], thesis_marks["y"], strict=True)) == {
         0.2: 6.55, 1: 7.21, 10: 7.39
     }  # fmt: skip
+    assert page.get_attribute("#csv", "href") == "/api/chapter4?format=csv"
     screenshot(page, tmp_path, "dashboard-chapter4.png")
     # on a phone's width the page redraws the panels one under another (columns=1)
     page.set_viewport_size({"width": 420, "height": 900})
