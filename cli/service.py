@@ -259,12 +259,18 @@ def sweep_chapter4(
         str | None, typer.Option(help="search resolution: coarse, normal (default) or fine")
     ] = None,
     wait: Annotated[bool, typer.Option("--wait", help="show progress until done")] = False,
+    show: Annotated[
+        bool, typer.Option("--show", help="only print what is stored; queue nothing")
+    ] = False,
 ) -> None:
     """Queue the thesis's Chapter 4: the seven readings (tilt, lateral ramp and held step, curb,
     pothole, fall arrest at 1.83 and 3.35 m) at SR 0.2-10, as the dashboard's Chapter 4 page does;
-    with --wait, print each reading beside the thesis's values when done."""
+    with --wait, print each reading beside the thesis's values when done (--show: print now)."""
     params = {"resolution": resolution} if resolution else {}
     with _client(server, token) as client:
+        if show:
+            _chapter4_table(_checked(client.get("/api/chapter4", params=params)))
+            return
         preset = _checked(client.get("/api/chapter4", params=params))["batch"]
         created = _checked(client.post("/api/batches", json=preset))
         ids = [s["id"] for s in created["sweeps"]]

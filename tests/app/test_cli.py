@@ -11,6 +11,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+import httpx2
 import pytest
 import typer
 import uvicorn
@@ -121,6 +122,10 @@ def test_chapter4_queues_the_seven_readings_and_tables_them_beside_the_thesis(
     assert set(rows) >= {"tilt table", "lateral force, held step", "fall arrest, 3.35 m drop"}
     # fake thresholds are 10 + SR: 11 at SR 1 against the thesis's 7.21 deg
     assert "11 (7.21, +52.6 %)" in rows["tilt table"]
+    shown = runner.invoke(cli(), ["sweep", "chapter4", "--server", server, "--show"])
+    assert shown.exit_code == 0 and "queued" not in shown.output
+    assert "11 (7.21, +52.6 %)" in shown.output  # what is stored, with nothing more queued
+    assert len(httpx2.get(f"{server}/api/sweeps").json()) == 7
     refused = runner.invoke(cli(), ["sweep", "chapter4", "--server", server, "--resolution", "x"])
     assert refused.exit_code == 2 and "resolution" in refused.output
 
