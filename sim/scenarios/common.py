@@ -87,7 +87,7 @@ class ThresholdResult:
 # scenario-specific options and their ranges (None: checked by the scenario itself)
 SCENARIO_OPTIONS: dict[str, dict[str, Range | None]] = {
     "tilt": {"ramp_deg_per_s": Range(0.01, 5.0, "deg/s"), "mirrored": None},
-    "lateral": {"ramp_n_per_s": Range(0.5, 200.0, "N/s"), "push": None},
+    "lateral": {"ramp_n_per_s": Range(0.5, 200.0, "N/s"), "push": None, "mirrored": None},
     "curb": {"curb_height_m": Range(0.01, 0.15, "m")},
     "pothole": {
         "pothole_size_m": Range(0.3, 1.5, "m"),

@@ -31,6 +31,8 @@ from sim.assembly import settled_lift
 from sim.limits import PUSHES, InputError
 from sim.model import ExternalLoad
 from sim.scenarios.common import (
+    HIGH_SIDE_WHEELS,
+    LOW_SIDE_WHEELS,
     Options,
     Search,
     ThresholdResult,
@@ -61,11 +63,21 @@ STEP_RESOLUTION_N = {"coarse": 10.0, "normal": 1.0, "fine": 0.5}
 STEP_DURATION_S = 8.0  # near the threshold the lift lingers near the tipping point for ~5 s
 
 
-def force_point(params: object) -> tuple[float, float, float]:
-    """(x, y, height above the floor) of the push: side top rail, mid-span, +Y side."""
+def force_point(params: object, side: float = 1.0) -> tuple[float, float, float]:
+    """(x, y, height above the floor) of the push: side top rail, mid-span, +Y side (side -1:
+    the -Y rail, for the mirror check)."""
     g = params.geometry  # type: ignore[attr-defined]
     x = 0.5 * (g["platform_rear_end_x_m"] + g["platform_front_end_x_m"])
-    return (x, g["platform_half_width_m"], g["guardrail_top_above_floor_m"])
+    return (x, side * g["platform_half_width_m"], g["guardrail_top_above_floor_m"])
+
+
+def side_of(options: Options) -> float:
+    """+1: pushed from the +Y rail toward -Y (the scenario); -1 with the internal `mirrored`
+    option: from the -Y rail toward +Y, the +Y wheels carrying it (a symmetry check)."""
+    mirrored = options.extra.get("mirrored", False)
+    if not isinstance(mirrored, bool):
+        raise InputError("mirrored", mirrored, "true or false")
+    return -1.0 if mirrored else 1.0
 
 
 def run(options: Options) -> ThresholdResult:
@@ -86,19 +98,20 @@ class StepPushRig:
     def __init__(self, options: Options, held_tyres: bool = True):
         self.params = options.params(loads=True, high_friction=held_tyres)
         g = self.params.geometry
-        self.force_point = x, y, above = force_point(self.params)
+        side = side_of(options)
+        self.force_point = x, y, above = force_point(self.params, side)
         self.model = settled_lift(self.params, options.platform_height_m, options.time_step_s)
         self.state = {"force": 0.0}
         self.model.external_loads.append(
             ExternalLoad(
                 self.model.platform_point_local(x, y, above),
-                lambda t: (0.0, -self.state["force"], 0.0),
+                lambda t: (0.0, -side * self.state["force"], 0.0),
             )
         )
         self.snap = self.model.snapshot()
         # the held tyres do not slide, so the line through the low-side contacts stays put
-        low_side = (g["wheel_centre_x_m"], -g["track_m"] / 2, 0.0)
-        self.axis = TippingAxis(low_side, (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+        low_side = (g["wheel_centre_x_m"], -side * g["track_m"] / 2, 0.0)
+        self.axis = TippingAxis(low_side, (1.0, 0.0, 0.0), (0.0, side, 0.0))
         self.weight_n = lift_mass_kg(self.model) * self.params.gravity
 
     def simulate(self, force_n: float) -> Evaluation:
@@ -130,20 +143,24 @@ def run_step(options: Options) -> ThresholdResult:
 def run_ramp(options: Options) -> ThresholdResult:
     timer = Timer()
     params = options.params(loads=True, high_friction=True)
-    x, y, above = force_point(params)
+    side = side_of(options)
+    x, y, above = force_point(params, side)
     rigid_n = iso16368.lateral_overturning_n(params, above, options.platform_height_m)
     rate = float(options.extra.get("ramp_n_per_s", RAMP_N_PER_S[options.resolution]))
     model = settled_lift(params, options.platform_height_m, options.time_step_s)
     state = {"force": 0.0}
     model.external_loads.append(
-        ExternalLoad(model.platform_point_local(x, y, above), lambda t: (0.0, -state["force"], 0.0))
+        ExternalLoad(
+            model.platform_point_local(x, y, above), lambda t: (0.0, -side * state["force"], 0.0)
+        )
     )
     preload = PRELOAD_FRACTION * rigid_n
 
     def push(force_n: float) -> None:
         state["force"] = force_n
 
-    force, simulated_s = ramp_threshold(model, push, preload, rate, MAX_FORCE_N, 20.0)
+    wheels = HIGH_SIDE_WHEELS if side > 0 else LOW_SIDE_WHEELS
+    force, simulated_s = ramp_threshold(model, push, preload, rate, MAX_FORCE_N, 20.0, wheels)
     details = {
         "push": "ramp",
         "simulated_s": round(simulated_s, 3),

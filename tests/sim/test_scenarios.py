@@ -126,6 +126,19 @@ def test_the_left_front_wheel_in_the_pothole_tips_at_the_right_ones_guard_height
     assert mirrored["simulations"] == usual["simulations"]
 
 
+@pytest.mark.parametrize("push", ["ramp", "step"])
+def test_pushed_from_the_other_rail_the_lift_rolls_over_at_the_same_force(push: str) -> None:
+    """Mirror symmetry of the lateral force, SR 0.2 (the softest base connections): pushed from
+    the -Y rail toward +Y (internal mirrored option; the -Y wheels lift, or the CG passes over
+    the +Y wheels' line) it takes the force pushed from the +Y rail takes. Session 22: 561.37 /
+    388.97 N (ramp / step) at SR 0.2 and 689.85 / 586.69 N at SR 10, both ways."""
+    given = {} if push == "ramp" else {"push": push}  # as the thesis comparisons ask (cached)
+    usual = threshold("lateral", 0.2, **given)
+    mirrored = threshold("lateral", 0.2, mirrored=True, **given)
+    assert mirrored["threshold"] == pytest.approx(usual["threshold"], abs=0.1)
+    assert mirrored["details"]["force_point_m"][1] == -usual["details"]["force_point_m"][1] < 0
+
+
 @pytest.mark.parametrize("ratio", [0.2, 10.0])
 def test_tilting_the_other_way_tips_at_the_same_angle(ratio: float) -> None:
     """Mirror symmetry: the lift is symmetric about its XZ plane, so tilted toward +Y it lifts
