@@ -342,28 +342,10 @@ def chapter4_figure(chosen: list[Chosen], columns: int = 3) -> go.Figure:
                     ),
                     **where,
                 )
-        xs, ys = figures.thesis_points(scenario, unit)
-        if xs:
-            fig.add_trace(
-                go.Scatter(
-                    x=xs,
-                    y=ys,
-                    mode="markers",
-                    name=figures.THESIS_NAME,
-                    legendgroup="thesis",
-                    showlegend=once("thesis"),
-                    marker={
-                        "symbol": "diamond-open",
-                        "size": 11,
-                        "color": "#111827",
-                        "line": {"width": 2},
-                    },  # fmt: skip
-                    hovertemplate=f"thesis: SR %{{x:g}}, %{{y:.4g}} {unit}"
-                    f"<extra>{figures.THESIS_NAME}</extra>",
-                    meta={"role": "thesis", "scenario": scenario},
-                ),
-                **where,
-            )
+        thesis = figures.thesis_trace(scenario, unit, figures.THESIS_NAME, size=11)
+        if thesis is not None:
+            thesis.update(legendgroup="thesis", showlegend=once("thesis"))
+            fig.add_trace(thesis, **where)
         if not drawn:
             axis = "" if index == 0 else str(index + 1)
             fig.add_annotation(

@@ -119,6 +119,23 @@ def thesis_points(scenario: str, unit: str) -> tuple[list[float], list[float]]:
     return xs, ys
 
 
+def thesis_trace(scenario: str, unit: str, name: str, size: int = 13) -> go.Scatter | None:
+    """The thesis model's values for a scenario as open diamonds (meta role "thesis"), in
+    `unit`; None where it prints none in a unit ours converts to."""
+    xs, ys = thesis_points(scenario, unit)
+    if not xs:
+        return None
+    return go.Scatter(
+        x=xs,
+        y=ys,
+        mode="markers",
+        name=name,
+        marker={"symbol": "diamond-open", "size": size, "color": "#111827", "line": {"width": 2}},
+        hovertemplate=f"thesis: SR %{{x:g}}, %{{y:.4g}} {unit}<extra>{THESIS_NAME}</extra>",
+        meta={"role": "thesis", "scenario": scenario},
+    )
+
+
 def provenance_cells(row: dict[str, Any]) -> list[Any]:
     """What produced a point, for its hover: result, cost, code, parameters, step, engine, and
     the scenario's tip-over criterion (wrapped)."""
@@ -270,24 +287,9 @@ def threshold_sweeps_figure(sweeps: Sequence[SweepData]) -> go.Figure:
                 meta={"role": "iso16368", "sweep_ids": [i for i, _c in owners]},
             )
         )
-    xs, ys = thesis_points(scenario, unit)
-    if xs:
-        fig.add_trace(
-            go.Scatter(
-                x=xs,
-                y=ys,
-                mode="markers",
-                name=f"{THESIS_NAME}, thesis Fig. {spec.thesis_figure}",
-                marker={
-                    "symbol": "diamond-open",
-                    "size": 13,
-                    "color": "#111827",
-                    "line": {"width": 2},
-                },
-                hovertemplate=f"thesis: SR %{{x:g}}, %{{y:.4g}} {unit}<extra>{THESIS_NAME}</extra>",
-                meta={"role": "thesis"},
-            )
-        )
+    thesis = thesis_trace(scenario, unit, f"{THESIS_NAME}, thesis Fig. {spec.thesis_figure}")
+    if thesis is not None:
+        fig.add_trace(thesis)
     base_layout(fig, f"{spec.label} against stiffness ratio (cf. thesis Fig. {spec.thesis_figure})")
     _ratio_axis(fig)
     fig.update_yaxes(title_text=f"{spec.label} ({unit})" if unit else spec.label, showgrid=True)
