@@ -1,15 +1,13 @@
 // The Chapter 4 page: the five scenarios' panels (GET /api/figures/chapter4), the readings beside the
 // thesis (GET /api/chapter4), and one button that queues the whole chapter (POST /api/batches).
-import { FINAL, api, domReady, drawFigure, el, fmt, renderNav, setStatus } from "./common.js";
+import { FINAL, api, domReady, drawFigure, el, fmt, renderNav, setStatus, signedPercent } from "./common.js";
 
 const POLL_MS = 2000;
 const $ = (id) => document.getElementById(id);
 const state = { chapter: null, timer: null, columns: null, resized: null };
 
 function pct(value) {
-  if (!Number.isFinite(value)) return "";
-  const text = Math.abs(value).toFixed(1);
-  return `${Number(text) === 0 ? "±" : value > 0 ? "+" : "−"}${text} %`;
+  return Number.isFinite(value) ? `${signedPercent(value)} %` : "";
 }
 
 function cell(point) {

@@ -76,6 +76,12 @@ export function fmt(value, digits = 4) {
   return String(value);
 }
 
+// A change in per cent as "+4.2" / "−4.2" / "±0.0" (one decimal; the sign of what is shown).
+export function signedPercent(change) {
+  const text = Math.abs(change).toFixed(1);
+  return `${Number(text) === 0 ? "±" : change > 0 ? "+" : "−"}${text}`;
+}
+
 export function fmtTime(iso) {
   const date = new Date(iso);
   return Number.isNaN(date.getTime()) ? iso : date.toLocaleString([], { dateStyle: "short", timeStyle: "medium" });

@@ -1,5 +1,5 @@
 // The sweep page: the server-built figure (thesis Figs. 14-22), overlays, points, downloads.
-import { FINAL, api, domReady, drawFigure, el, fmt, nothingToShow, progressText, renderNav, setStatus } from "./common.js";
+import { FINAL, api, domReady, drawFigure, el, fmt, nothingToShow, progressText, renderNav, setStatus, signedPercent } from "./common.js";
 
 const POLL_MS = 1000;
 const $ = (id) => document.getElementById(id);
@@ -34,9 +34,7 @@ export function atUnitRatio(rows) {
 // "+4.2" / "−4.2" (per cent): how far `value` lies from `reference`; "–" when either is missing or zero.
 export function percentFrom(value, reference) {
   if (!Number.isFinite(value) || !Number.isFinite(reference) || reference === 0) return "–";
-  const change = (100 * (value - reference)) / Math.abs(reference);
-  const text = Math.abs(change).toFixed(1);
-  return `${Number(text) === 0 ? "±" : change > 0 ? "+" : "−"}${text}`;
+  return signedPercent((100 * (value - reference)) / Math.abs(reference));
 }
 
 // The thesis model's value at a ratio, from the figure's thesis trace (already in the result's unit).

@@ -42,6 +42,7 @@ PRIMARY, SECOND = figures.SWEEP_COLOURS[0], figures.SWEEP_COLOURS[1]
 
 # the conditions of thesis 3.8, which a sweep may also state explicitly: full height, the 1 ms
 # step, and the rated loads on (the fall arrest: unloaded; sim.scenarios.common.DEFAULT_LOADS)
+MISSING = object()
 THESIS_CONDITIONS: dict[str, Any] = {"platform_height_m": PLATFORM_HEIGHT_M.high,
                                      "time_step_s": 1e-3}  # fmt: skip
 
@@ -57,25 +58,22 @@ class Reading:
     defaults: tuple[tuple[str, Any], ...] = ()  # what an absent option means
     second: bool = False  # the panel's second curve (drawn in the second colour)
 
-    def at_thesis_condition(self, key: str, value: Any) -> bool:
-        """An option given at the thesis's own value (it changes nothing)."""
-        if key == "loads":
-            return bool(value == (self.scenario != "fall-arrest"))
-        return key in THESIS_CONDITIONS and bool(value == THESIS_CONDITIONS[key])
+    def _normal(self, options: dict[str, Any]) -> dict[str, Any]:
+        """The options that make a difference: without the resolution, and without any given at
+        the value it means when absent (the thesis's conditions, the reading's defaults)."""
+        absent = {
+            **THESIS_CONDITIONS,
+            "loads": self.scenario != "fall-arrest",
+            **dict(self.defaults),
+        }
+        return {
+            k: v for k, v in options.items() if k != "resolution" and absent.get(k, MISSING) != v
+        }
 
     def matches(self, sweep: Sweep) -> bool:
         if sweep.kind != "threshold" or sweep.scenario != self.scenario:
             return False
-        given = {
-            k: v
-            for k, v in (sweep.options or {}).items()
-            if k != "resolution" and not self.at_thesis_condition(k, v)
-        }
-        wanted = dict(self.options)
-        for key, default in self.defaults:
-            given.setdefault(key, default)
-            wanted.setdefault(key, default)
-        return given == wanted
+        return self._normal(sweep.options or {}) == self._normal(dict(self.options))
 
 
 READINGS = [

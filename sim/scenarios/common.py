@@ -225,6 +225,15 @@ HIGH_SIDE_WHEELS = (0, 2)  # front-left and rear-left: +Y, the side that lifts
 LOW_SIDE_WHEELS = (1, 3)  # the side that lifts when a scenario is mirrored (a symmetry check)
 
 
+def mirrored(options: Options) -> bool:
+    """The internal `mirrored` option of tilt, lateral and pothole: run the scenario from the
+    lift's other side (a symmetry check; not offered by the API)."""
+    value = options.extra.get("mirrored", False)
+    if not isinstance(value, bool):
+        raise InputError("mirrored", value, "true or false")
+    return value
+
+
 def preload_quasi_statically(
     model: LiftModel, apply: Callable[[float], None], target: float, duration_s: float = 2.0
 ) -> None:

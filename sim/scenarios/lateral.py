@@ -39,6 +39,7 @@ from sim.scenarios.common import (
     Timer,
     TippingAxis,
     lift_mass_kg,
+    mirrored,
     ramp_result,
     ramp_threshold,
     rock,
@@ -72,12 +73,9 @@ def force_point(params: object, side: float = 1.0) -> tuple[float, float, float]
 
 
 def side_of(options: Options) -> float:
-    """+1: pushed from the +Y rail toward -Y (the scenario); -1 with the internal `mirrored`
-    option: from the -Y rail toward +Y, the +Y wheels carrying it (a symmetry check)."""
-    mirrored = options.extra.get("mirrored", False)
-    if not isinstance(mirrored, bool):
-        raise InputError("mirrored", mirrored, "true or false")
-    return -1.0 if mirrored else 1.0
+    """+1: pushed from the +Y rail toward -Y (the scenario); -1 mirrored: from the -Y rail toward
+    +Y, the +Y wheels carrying it."""
+    return -1.0 if mirrored(options) else 1.0
 
 
 def run(options: Options) -> ThresholdResult:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from sim import iso16368, terrain
 from sim.assembly import set_travel_speed, settled_lift
-from sim.limits import InputError
 from sim.params import LiftParams
 from sim.scenarios.common import (
     Options,
@@ -26,6 +25,7 @@ from sim.scenarios.common import (
     Timer,
     axis_through,
     lift_mass_kg,
+    mirrored,
     rock,
     scenario_provenance,
     searched_threshold,
@@ -60,12 +60,8 @@ def layout(
 
 
 def side_of(options: Options) -> float:
-    """-1: the right front wheel drops (the thesis's test); +1 with the internal `mirrored`
-    option, the left one (a symmetry check)."""
-    mirrored = options.extra.get("mirrored", False)
-    if not isinstance(mirrored, bool):
-        raise InputError("mirrored", mirrored, "true or false")
-    return 1.0 if mirrored else -1.0
+    """-1: the right front wheel drops (the thesis's test); +1 mirrored: the left one."""
+    return 1.0 if mirrored(options) else -1.0
 
 
 class PotholeRig:

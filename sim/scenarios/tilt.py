@@ -20,7 +20,6 @@ import math
 
 from sim import iso16368
 from sim.assembly import settled_lift
-from sim.limits import InputError
 from sim.model import LiftModel
 from sim.scenarios.common import (
     HIGH_SIDE_WHEELS,
@@ -28,6 +27,7 @@ from sim.scenarios.common import (
     Options,
     ThresholdResult,
     Timer,
+    mirrored,
     ramp_result,
     ramp_threshold,
     scenario_provenance,
@@ -58,10 +58,7 @@ def run(options: Options) -> ThresholdResult:
     pre = PRE_ANGLE_FRACTION * rigid_deg
 
     # `mirrored` (internal, a symmetry check): tilt toward +Y and read the -Y wheels' lift-off
-    mirrored = options.extra.get("mirrored", False)
-    if not isinstance(mirrored, bool):
-        raise InputError("mirrored", mirrored, "true or false")
-    toward, wheels = (1.0, LOW_SIDE_WHEELS) if mirrored else (-1.0, HIGH_SIDE_WHEELS)
+    toward, wheels = (1.0, LOW_SIDE_WHEELS) if mirrored(options) else (-1.0, HIGH_SIDE_WHEELS)
 
     def tilt_to(angle_deg: float) -> None:
         _tilt_gravity(model, math.radians(angle_deg), toward)

@@ -560,6 +560,9 @@ def test_the_chapter4_page_queues_the_chapter_and_draws_each_reading_beside_the_
     with workers_held(served):
         page.goto(f"{served}/chapter4.html")
         page.wait_for_selector("#plot[data-state=drawn]")
+        # all five panels drawn, also one with nothing to plot yet (plotly.js skips a subplot
+        # without a trace: the fall arrest's, which has no thesis markers either)
+        assert page.locator("#plot g.cartesianlayer > g.subplot").count() == 5
         page.select_option("#resolution", "coarse")
         page.click("#queue")
         status = page.locator("#queue-status", has_text="Queued batch")
